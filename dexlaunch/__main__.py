@@ -1,0 +1,5 @@
+import sys
+
+from dexlaunch.cli import main
+
+sys.exit(main())
