@@ -1,0 +1,80 @@
+"""Every message round-trips through the msgpack codec; bad payloads give clear reasons."""
+
+from __future__ import annotations
+
+import msgpack
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from pydantic import BaseModel
+
+from tests.bus.strategies import model_strategy
+from topics import codec
+from topics.messages import ALL_MESSAGES, CameraFrame, LineReport, Message
+
+
+def same(a: object, b: object) -> bool:
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+    if isinstance(a, BaseModel):
+        return type(a) is type(b) and all(same(v, getattr(b, k)) for k, v in a.__dict__.items())
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(map(same, a, b))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    return a == b and type(a) is type(b)
+
+
+@pytest.mark.parametrize("model", ALL_MESSAGES, ids=lambda m: m.__name__)
+@settings(max_examples=60, suppress_health_check=[HealthCheck.too_slow], deadline=None)
+@given(data=st.data())
+def test_round_trip(model: type[Message], data: st.DataObject) -> None:
+    msg = data.draw(model_strategy(model))
+    assert same(msg, codec.decode(model, codec.encode(msg)))
+    header, oob = codec.encode_split(msg)
+    assert same(msg, codec.decode(model, header, b"".join(oob)))
+
+
+def test_big_frame_goes_out_of_band_and_decodes_without_copy() -> None:
+    data = np.arange(480 * 640 * 2, dtype=np.uint32).astype(np.uint8).reshape(480, 640, 2)
+    f = CameraFrame(stamp=1, camera_id="c", encoding="yuyv", width=640, height=480, data=data)
+    header, oob = codec.encode_split(f)
+    assert len(header) < 300 and len(oob) == 1
+    blob = b"".join(oob)
+    got = codec.decode(CameraFrame, header, blob)
+    assert np.array_equal(got.data, data)
+    assert got.data.base is not None and not got.data.flags.writeable  # a view on `blob`
+
+
+@given(st.binary(max_size=300))
+def test_random_bytes_raise_only_decode_error(blob: bytes) -> None:
+    try:
+        codec.decode(LineReport, blob)
+    except codec.DecodeError as exc:
+        assert exc.reason
+    else:  # pragma: no cover - a random blob is never a valid LineReport
+        raise AssertionError("random bytes decoded")
+
+
+@pytest.mark.parametrize(
+    "payload, reason",
+    [
+        (msgpack.packb(["dex.Clock", 1, 0, {"stamp": 1}]), "not the expected"),
+        (msgpack.packb(["dex.LineReport", 2, 0, {"stamp": 1}]), "newer"),
+        (msgpack.packb(["dex.LineReport", 1, 0, {"stamp": -1}]), "field stamp"),
+        (msgpack.packb(["dex.LineReport", 1, 0, {"stamp": 1, "fits": [{"a": 1}]}]), "fits.0"),
+        (msgpack.packb({"stamp": 1}), "envelope"),
+        (msgpack.packb(["dex.LineReport", 1, 0, {"__nd__": "<f8", "shape": [9], "data": b"x"}]),
+         "bad array"),
+    ],
+)
+def test_refusals_say_why(payload: bytes, reason: str) -> None:
+    with pytest.raises(codec.DecodeError, match=reason):
+        codec.decode(LineReport, payload)
+
+
+def test_newer_minor_version_with_extra_field_is_accepted() -> None:
+    body = {"stamp": 5, "source": "x", "fits": [], "future_field": 1}
+    got = codec.decode(LineReport, msgpack.packb(["dex.LineReport", 1, 7, body]))
+    assert got.stamp == 5

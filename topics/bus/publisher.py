@@ -1,0 +1,48 @@
+"""Typed publisher: one topic, one message model."""
+
+from __future__ import annotations
+
+import time
+
+import zenoh
+
+from topics.bus.stats import STATS
+from topics.bus.wire import Encoder
+from topics.messages import Message
+
+
+class Publisher:
+    def __init__(
+        self, session: zenoh.Session, key: str, model: type[Message], *, use_shm: bool = True,
+        drop_when_congested: bool = False,
+    ) -> None:
+        self.key = key
+        self.model = model
+        # Small messages are never dropped silently: block on congestion (notes/zenoh.md: zenoh
+        # lost nothing with blocking congestion control). Frames may choose to drop instead.
+        cc = zenoh.CongestionControl.DROP if drop_when_congested else zenoh.CongestionControl.BLOCK
+        self._pub = session.declare_publisher(key, congestion_control=cc)
+        self._enc = Encoder(use_shm)
+        self.count = 0
+        self._rate_t0 = time.monotonic()
+        self._rate_n = 0
+        self.rate_hz = 0.0
+
+    def put(self, msg: Message) -> None:
+        if not isinstance(msg, self.model):
+            raise TypeError(f"{self.key} carries {self.model.__name__}, not {type(msg).__name__}")
+        self._enc.put(self._pub, msg)
+        self.count += 1
+        STATS.sent(self.key)
+
+    def sample_rate(self) -> float:
+        """Messages per second since the last call (the status reports it at 1 Hz)."""
+        now = time.monotonic()
+        dt = now - self._rate_t0
+        if dt > 0:
+            self.rate_hz = (self.count - self._rate_n) / dt
+        self._rate_t0, self._rate_n = now, self.count
+        return self.rate_hz
+
+    def close(self) -> None:
+        self._pub.undeclare()

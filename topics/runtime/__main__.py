@@ -1,0 +1,71 @@
+"""Run one module as this process: `python -m topics.runtime package.module:Class --name N`.
+
+The launcher starts every module this way; people use it (or `dexlaunch attach`) to run one
+module in the foreground. The bus config comes from $DEX_BUS (JSON), or peer defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import logging
+import sys
+
+from pydantic import ValidationError
+
+from topics.bus import Bus, BusConfig
+from topics.runtime.entry import EntryError, load_entry
+from topics.runtime.module import Module
+
+
+def _pairs(items: list[str], what: str) -> dict[str, str]:
+    out = {}
+    for item in items:
+        k, sep, v = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--{what} {item!r}: expected KEY=VALUE")
+        out[k] = v
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m topics.runtime", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("entry", help="package.module:Class of a topics.runtime.Module subclass")
+    ap.add_argument("--name", help="module name on the bus (default: the class name)")
+    ap.add_argument("--params", default="{}", help="parameters as JSON")
+    ap.add_argument("--computer", default="", help="computer the module runs on")
+    ap.add_argument("--remap", action="append", default=[], metavar="FROM=TO")
+    ap.add_argument("--timeout", action="append", default=[], metavar="TOPIC=SECONDS")
+    ap.add_argument("--restarts", type=int, default=0, help="restarts so far (for the status)")
+    ap.add_argument("--log-level", default="INFO")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(),
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        cls = load_entry(args.entry)
+    except EntryError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not (isinstance(cls, type) and issubclass(cls, Module)):
+        print(f"error: {args.entry} is not a topics.runtime.Module subclass", file=sys.stderr)
+        return 2
+    try:
+        params = cls.Params.model_validate(json.loads(args.params))
+    except (json.JSONDecodeError, ValidationError) as exc:
+        print(f"error: parameters of {args.entry}: {exc}", file=sys.stderr)
+        return 2
+    timeouts = {k: float(v) for k, v in _pairs(args.timeout, "timeout").items()}
+    bus = Bus(BusConfig.from_env())
+    module = cls(args.name or cls.__name__, params, bus, computer=args.computer,
+                 remaps=_pairs(args.remap, "remap"), timeouts=timeouts, restarts=args.restarts)
+    try:
+        asyncio.run(module.run())
+    finally:
+        bus.close()
+    return 1 if module.errors and module.EXIT_ON_ERROR else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,255 @@
+"""The base of every DEXTER module: one OS process, typed inputs and outputs, a 1 Hz status.
+
+A module declares (thesis 5.1, 8.2.1; DESIGN.md "Bus semantics"):
+- inputs: latest-value readers with a timeout (the registry's, overridden per input);
+- outputs: typed publishers;
+- parameters: a pydantic model, validated before the process starts;
+- a periodic `step` (DEXTER ran at 10 Hz) and/or per-message handlers.
+
+It holds a liveliness token `dex/alive/<computer>/<name>` and publishes `ModuleStatus` on
+`dex/status/<name>` at 1 Hz; the status is also the heartbeat the launcher's watchdog watches,
+so it comes from the event loop itself: a blocked loop stops it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import inspect
+import logging
+import os
+import signal
+import threading
+import time
+import traceback
+from collections.abc import Awaitable, Callable
+from typing import Any, ClassVar
+
+from pydantic import BaseModel
+
+from topics import registry
+from topics.bus import STATS, Bus, LatestReader, Publisher
+from topics.clock import Clock
+from topics.messages import Clock as ClockMsg
+from topics.messages import ModuleState, ModuleStatus
+from topics.runtime.status import CpuMeter, rss_mb
+
+log = logging.getLogger("topics.runtime")
+
+ALIVE_PREFIX = "dex/alive"
+
+
+class NoParams(BaseModel):
+    model_config = {"extra": "forbid"}
+
+
+def alive_key(computer: str, name: str) -> str:
+    return f"{ALIVE_PREFIX}/{computer or 'local'}/{name}"
+
+
+class Module:
+    Params: ClassVar[type[BaseModel]] = NoParams
+    #: Where an error in a handler or step ends the process (the launcher then restarts it).
+    EXIT_ON_ERROR: ClassVar[bool] = False
+    STATUS_PERIOD_S: ClassVar[float] = 1.0
+
+    def __init__(
+        self,
+        name: str,
+        params: BaseModel | dict[str, Any] | None = None,
+        bus: Bus | None = None,
+        *,
+        computer: str = "",
+        remaps: dict[str, str] | None = None,
+        timeouts: dict[str, float] | None = None,
+        restarts: int = 0,
+        clock: Clock | None = None,
+    ) -> None:
+        self.name = name
+        self.params: Any = (
+            params if isinstance(params, BaseModel) else self.Params.model_validate(params or {})
+        )
+        self.bus = bus
+        self.computer = computer
+        self.remaps = remaps or {}
+        self.timeouts = timeouts or {}
+        self.restarts = restarts
+        self.clock = clock or Clock()
+        self.state = ModuleState.STARTING
+        self.message = ""
+        self.errors = 0
+        self.stopping = threading.Event()  # for threads started with spawn_thread
+        self._outputs: list[Publisher] = []
+        self._inputs: list[LatestReader[Any]] = []
+        self._tasks: list[asyncio.Task[Any]] = []
+        self._threads: list[threading.Thread] = []
+        self._stop: asyncio.Event | None = None
+        self._started = time.monotonic()
+        self._heartbeat = 0
+
+    # ---- declarations, called from setup() ---------------------------------------------------
+    def key(self, key: str) -> str:
+        return self.remaps.get(key, key)
+
+    def output(self, key: str) -> Publisher:
+        pub = self._bus.publisher(self.key(key), registry.lookup(key).model)
+        self._outputs.append(pub)
+        return pub
+
+    def input(self, key: str, timeout: float | None = None) -> LatestReader[Any]:
+        real = self.key(key)
+        t = self.timeouts.get(key, self.timeouts.get(real, timeout))
+        reader = self._bus.latest(real, t, registry.lookup(key).model)
+        self._inputs.append(reader)
+        return reader
+
+    def on(self, key: str, handler: Callable[[Any], Any], maxlen: int | None = None) -> None:
+        sub = self._bus.subscriber(self.key(key), registry.lookup(key).model, maxlen)
+
+        async def pump() -> None:
+            while True:
+                msg = await sub.next()
+                if msg is None:
+                    return
+                await self._call(handler, msg)
+
+        self.spawn(pump())
+
+    def every(self, period_s: float, fn: Callable[[], Any]) -> None:
+        if period_s <= 0:
+            raise ValueError(f"{self.name}: period must be > 0 s, not {period_s}")
+
+        async def loop() -> None:
+            # An absolute schedule: a slow step does not make the rate drift.
+            nxt = time.monotonic()
+            while True:
+                await self._call(fn)
+                nxt += period_s
+                delay = nxt - time.monotonic()
+                if delay < 0:
+                    nxt = time.monotonic()  # overran: skip the missed ticks
+                    delay = 0
+                await asyncio.sleep(delay)
+
+        self.spawn(loop())
+
+    def spawn(self, coro: Awaitable[Any]) -> asyncio.Task[Any]:
+        task = asyncio.ensure_future(coro)
+        self._tasks.append(task)
+        return task
+
+    def spawn_thread(self, fn: Callable[..., Any], *args: Any) -> threading.Thread:
+        """A daemon thread for blocking device I/O; it should return once `self.stopping` is set."""
+
+        def body() -> None:
+            try:
+                fn(*args)
+            except Exception:  # noqa: BLE001 - report, and let the status show it
+                self.errors += 1
+                self.message = traceback.format_exc(limit=3).strip().splitlines()[-1]
+                log.exception("%s: thread %s failed", self.name, getattr(fn, "__name__", fn))
+
+        th = threading.Thread(target=body, name=f"{self.name}-{getattr(fn, '__name__', 'thread')}",
+                              daemon=True)
+        self._threads.append(th)
+        th.start()
+        return th
+
+    # ---- hooks -------------------------------------------------------------------------------
+    async def setup(self) -> None:
+        """Declare inputs, outputs, handlers and periodic steps."""
+
+    async def teardown(self) -> None:
+        """Release devices; called once on shutdown."""
+
+    # ---- running -----------------------------------------------------------------------------
+    @property
+    def _bus(self) -> Bus:
+        if self.bus is None:
+            self.bus = Bus()
+        return self.bus
+
+    async def _call(self, fn: Callable[..., Any], *args: Any) -> None:
+        try:
+            out = fn(*args)
+            if inspect.isawaitable(out):
+                await out
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - one bad step must not kill the module
+            self.errors += 1
+            self.message = f"{type(exc).__name__}: {exc}"
+            log.exception("%s: error in %s", self.name, getattr(fn, "__name__", fn))
+            if self.EXIT_ON_ERROR:
+                self.request_stop()
+
+    def request_stop(self) -> None:
+        if self._stop is not None:
+            self._stop.set()
+
+    def status(self) -> ModuleStatus:
+        self._heartbeat += 1
+        _rec, dropped, malformed = STATS.snapshot()
+        stale = [r.key for r in self._inputs if r.stale]
+        state = self.state
+        if state == ModuleState.RUNNING and stale:
+            state = ModuleState.DEGRADED
+        return ModuleStatus(
+            stamp=self.clock.now_ns(), source=self.name, module=self.name,
+            computer=self.computer, pid=os.getpid(), state=state, heartbeat=self._heartbeat,
+            uptime=time.monotonic() - self._started, restarts=self.restarts,
+            output_rates={p.key: round(p.sample_rate(), 3) for p in self._outputs},
+            stale_inputs=stale, dropped=dropped, malformed=malformed,
+            timeouts={r.key: r.timeouts for r in self._inputs if r.timeouts},
+            cpu_percent=round(self._cpu.sample(), 2), rss_mb=round(rss_mb(), 1),
+            message=self.message,
+        )
+
+    async def _status_loop(self, pub: Publisher) -> None:
+        while True:
+            pub.put(self.status())
+            await asyncio.sleep(self.STATUS_PERIOD_S)
+
+    async def run(self) -> None:
+        """Set up, run until SIGTERM/SIGINT or request_stop(), then shut down cleanly."""
+        self._stop = asyncio.Event()
+        self._cpu = CpuMeter()
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            try:
+                loop.add_signal_handler(sig, self._stop.set)
+            except (NotImplementedError, RuntimeError, ValueError):
+                pass  # not the main thread (tests run modules in threads)
+        bus = self._bus
+        clock_sub = bus.subscriber("dex/clock", ClockMsg, maxlen=1)
+        self.spawn(self._feed_clock(clock_sub))
+        status_pub = bus.publisher(f"dex/status/{self.name}", ModuleStatus)
+        token = bus.token(alive_key(self.computer, self.name))
+        try:
+            await self.setup()
+            self.state = ModuleState.RUNNING
+            self.spawn(self._status_loop(status_pub))
+            await self._stop.wait()
+        finally:
+            self.state = ModuleState.STOPPING
+            self.stopping.set()
+            for t in self._tasks:
+                t.cancel()
+            await asyncio.gather(*self._tasks, return_exceptions=True)
+            try:
+                await self.teardown()
+            finally:
+                for th in self._threads:
+                    th.join(timeout=2.0)
+                self.state = ModuleState.STOPPED
+                try:
+                    status_pub.put(self.status())
+                    token.undeclare()
+                except Exception:  # noqa: BLE001 - the session may already be gone
+                    pass
+
+    async def _feed_clock(self, sub: Any) -> None:
+        while True:
+            msg = await sub.next()
+            if msg is None:
+                return
+            self.clock.on_clock(msg)
