@@ -1,0 +1,37 @@
+"""Errors of the camera layer; the node tells them apart to decide whether to retry."""
+
+from __future__ import annotations
+
+
+class CameraError(RuntimeError):
+    """Any camera failure; the message says which camera and what to do."""
+
+
+class SpecError(CameraError, ValueError):
+    """A camera spec that cannot be understood; names the spec and the bad part."""
+
+    def __init__(self, spec: str, part: str, reason: str) -> None:
+        super().__init__(f"bad camera spec {spec!r}: {part}: {reason}")
+        self.spec = spec
+        self.part = part
+        self.reason = reason
+
+
+class CameraNotFound(CameraError):
+    """The device, camera or file is not there (now); it may appear later."""
+
+
+class CameraDisconnected(CameraError):
+    """An open camera stopped delivering frames; reopen it."""
+
+
+class EndOfStream(CameraError):
+    """A recording played to its end (and does not loop)."""
+
+
+class UnsupportedMode(CameraError):
+    """The camera cannot deliver the requested format, size or rate."""
+
+
+class MissingLibrary(CameraError):
+    """A system library a backend needs is not installed; the message says how to install it."""

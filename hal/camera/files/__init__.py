@@ -1,0 +1,1 @@
+"""Recorded cameras: video files (`file:`) and image folders (`images:`), with real timing."""

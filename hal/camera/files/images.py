@@ -1,0 +1,71 @@
+"""`images:DIR/*.png?fps=10`: a folder of images, in sorted name order, as a camera.
+
+Timing: `fps=` if given, else the sidecar DIR/timestamps.csv (hal.camera.files.timestamps). A
+plain directory means every file in it (DIR/*).
+"""
+
+from __future__ import annotations
+
+import glob
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from hal.camera.errors import CameraDisconnected, CameraError, CameraNotFound
+from hal.camera.files.common import PARAMS
+from hal.camera.files.playback import PlaybackCamera
+from hal.camera.files.timeline import Timeline
+from hal.camera.files.timestamps import read_timestamps, sidecar_for_images
+from hal.camera.registry import register_backend
+from hal.camera.spec import CameraSpec
+
+_IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".pgm", ".ppm", ".tif", ".tiff"}
+
+
+def list_images(pattern: str) -> tuple[Path, list[Path]]:
+    """The folder and the sorted image files a pattern names."""
+    path = Path(pattern).expanduser()
+    if path.is_dir():
+        return path, sorted(p for p in path.iterdir() if p.suffix.lower() in _IMAGE_SUFFIXES)
+    files = sorted(Path(p) for p in glob.glob(str(path)))
+    return path.parent, [p for p in files if p.is_file()]
+
+
+class ImageFolderCamera(PlaybackCamera):
+    def __init__(self, spec: CameraSpec) -> None:
+        opts = spec.take(PARAMS)
+        if not spec.target:
+            raise spec.error("images:", "no pattern; expected images:DIR/*.png?fps=10")
+        self.folder, self.files = list_images(spec.target)
+        if not self.files:
+            raise CameraNotFound(f"camera {spec.text}: no image files match {spec.target}")
+        sidecar = sidecar_for_images(self.folder)
+        rows = read_timestamps(sidecar)
+        if rows is not None and len(rows) != len(self.files):
+            raise CameraError(
+                f"camera {spec.text}: {sidecar} has {len(rows)} rows for {len(self.files)} images"
+            )
+        if opts["fps"] is None and rows is None:
+            raise spec.error("fps", f"no ?fps= and no {sidecar}: say the frame rate")
+        super().__init__(spec, Timeline(len(self.files), opts["fps"], rows), opts["loop"], opts["pace"], opts["stamps"])
+        first = self._load(0)
+        self.info.height, self.info.width = first.shape[:2]
+        self.info.description = f"{len(self.files)} images in {self.folder}"
+        self._first: np.ndarray | None = first
+
+    def _load(self, index: int) -> np.ndarray:
+        first = getattr(self, "_first", None)
+        if index == 0 and first is not None:
+            self._first = None  # decoded once already, by the size probe
+            return first
+        path = self.files[index]
+        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if img is None:
+            if not path.is_file():
+                raise CameraDisconnected(f"camera {self.spec.text}: {path} disappeared")
+            raise CameraError(f"camera {self.spec.text}: cannot decode image {path}")
+        return img
+
+
+register_backend("images", ImageFolderCamera)

@@ -1,0 +1,71 @@
+"""The part of `file:` and `images:` cameras that turns a recording into a live camera:
+release frames on their schedule (drift-free, hal.camera.pacing.Pacer), number and stamp them.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from hal.camera.base import CameraInfo
+from hal.camera.errors import EndOfStream
+from hal.camera.files.timeline import Timeline
+from hal.camera.frame import Frame
+from hal.camera.pacing import Pacer
+from hal.camera.spec import CameraSpec
+from topics.messages import PixelEncoding
+
+
+class PlaybackCamera(ABC):
+    """Plays `timeline` frames; subclasses decode frame `index` in `_load` (BGR, h x w x 3).
+
+    stamps: "live" stamps each frame with the wall-clock time it was due (what a live camera's
+    driver would report); "recorded" stamps it with the sidecar's capture time.
+    """
+
+    def __init__(self, spec: CameraSpec, timeline: Timeline, loop: bool, pace: bool, stamps: str) -> None:
+        self.spec = spec
+        self.timeline = timeline
+        self.loop = loop
+        self.pace = pace
+        self.stamps = stamps
+        self.dropped = 0
+        self.k = 0
+        self.pacer = Pacer(late_ns=timeline.period_ns)
+        self._closed = threading.Event()
+        self.info = CameraInfo(0, 0, timeline.fps, PixelEncoding.BGR8, description=spec.text)
+
+    @abstractmethod
+    def _load(self, index: int) -> np.ndarray: ...
+
+    def _rewind(self) -> None:  # noqa: B027 - optional hook, most recordings need nothing
+        """Called before a loop starts again at index 0."""
+
+    def read(self, timeout_s: float = 1.0) -> Frame:
+        if self.k >= self.timeline.n and not self.loop:
+            raise EndOfStream(f"camera {self.spec.text}: end of recording after {self.k} frames")
+        index = self.timeline.index(self.k)
+        if index == 0 and self.k > 0:
+            self._rewind()
+        img = self._load(index)
+        due_ns = time.monotonic_ns()
+        if self.pace:
+            rel = self.pacer.release(self.timeline.offset_ns(self.k), time.monotonic_ns())
+            # Wait on an event, not sleep, so close() ends a long wait at once.
+            if rel.wait_ns and self._closed.wait(rel.wait_ns / 1e9):
+                raise EndOfStream(f"camera {self.spec.text}: closed")
+            due_ns = rel.due_ns
+        recorded = self.timeline.recorded_stamp_ns(self.k)
+        if self.stamps == "recorded" and recorded is not None:
+            stamp = recorded
+        else:
+            stamp = due_ns + (time.time_ns() - time.monotonic_ns())
+        frame = Frame(img, PixelEncoding.BGR8, stamp, self.timeline.sequence(self.k))
+        self.k += 1
+        return frame
+
+    def close(self) -> None:
+        self._closed.set()
