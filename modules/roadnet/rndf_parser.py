@@ -1,0 +1,345 @@
+"""RNDF parser: DARPA Route Network Definition File (thesis 9.1: "The RNDF specifies the
+connectivity of roads and lanes on the course and also provides a rough set of waypoints").
+
+Recursive descent over comment-free lines (`lexer`). Structure errors are collected, the parser
+resynchronises at the next block keyword, and `validate` checks counts and references after.
+`load_rndf` raises `RndfError` with every error; warnings stay on `Rndf.warnings`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+from modules.roadnet.errors import IssueLog, RndfError
+from modules.roadnet.lexer import Line, is_lane_id, is_wid, lines
+from modules.roadnet.model import (
+    Checkpoint,
+    Exit,
+    Lane,
+    LaneId,
+    Perimeter,
+    Rndf,
+    Segment,
+    Spot,
+    Waypoint,
+    Wid,
+    Zone,
+)
+from modules.roadnet.validate import validate
+
+
+class _Bad(ValueError):
+    """A line that cannot be read; the message is the reason."""
+
+
+def _args(line: Line, n: int) -> tuple[str, ...]:
+    got = len(line.tokens) - 1
+    if got != n:
+        raise _Bad(f"{line.keyword} takes {n} value{'s' if n != 1 else ''}, found {got}")
+    return line.tokens[1:]
+
+
+def _int(token: str, what: str) -> int:
+    try:
+        value = int(token)
+    except ValueError:
+        raise _Bad(f"{what} must be a whole number, not {token!r}") from None
+    if value < 0:
+        raise _Bad(f"{what} must not be negative, not {value}")
+    return value
+
+
+def _float(token: str, what: str) -> float:
+    try:
+        value = float(token)
+    except ValueError:
+        raise _Bad(f"{what} must be a number, not {token!r}") from None
+    if not math.isfinite(value):
+        raise _Bad(f"{what} must be finite, not {token!r}")
+    return value
+
+
+def _wid(token: str) -> Wid:
+    if not is_wid(token):
+        raise _Bad(f"{token!r} is not a waypoint id x.y.z")
+    a, b, c = (int(t) for t in token.split("."))
+    return Wid(a, b, c)
+
+
+def _lane_id(token: str) -> LaneId:
+    if not is_lane_id(token):
+        raise _Bad(f"{token!r} is not an id x.y")
+    a, b = (int(t) for t in token.split("."))
+    return LaneId(a, b)
+
+
+def _point(line: Line) -> Waypoint:
+    if len(line.tokens) != 3:
+        raise _Bad(f"a waypoint line is 'id latitude longitude', found {len(line.tokens)} values")
+    wid = _wid(line.tokens[0])
+    lat = _float(line.tokens[1], "latitude")
+    lon = _float(line.tokens[2], "longitude")
+    if not -90.0 <= lat <= 90.0:
+        raise _Bad(f"latitude {lat} is outside -90..90")
+    if not -180.0 <= lon <= 180.0:
+        raise _Bad(f"longitude {lon} is outside -180..180")
+    return Waypoint(wid, lat, lon, line.number)
+
+
+Handler = Callable[[Line], None]
+_TOP = {"segment", "zone", "end_file"}
+
+
+class _Parser:
+    def __init__(self, text: str, path: str) -> None:
+        self.log = IssueLog(path)
+        self.lines = list(lines(text, self.log))
+        self.pos = 0
+        self.last_line = text.count("\n") + 1
+
+    # -- cursor ---------------------------------------------------------------------------
+    def _peek(self) -> Line | None:
+        return self.lines[self.pos] if self.pos < len(self.lines) else None
+
+    def _run(self, line: Line, fn: Handler) -> None:
+        try:
+            fn(line)
+        except _Bad as exc:
+            self.log.error(line.number, line.text, str(exc))
+
+    def _block(
+        self,
+        what: str,
+        end: str,
+        handlers: dict[str, Handler],
+        outer: set[str],
+        point: Handler | None = None,
+    ) -> int:
+        """Dispatch lines until `end`; returns the line of `end` (0 if it is missing)."""
+        while (line := self._peek()) is not None:
+            kw = line.keyword
+            if kw == end:
+                self.pos += 1
+                if len(line.tokens) > 1:
+                    self.log.error(line.number, line.text, f"{end} takes no values")
+                return line.number
+            if kw in outer:
+                self.log.error(line.number, line.text, f"{what} is not closed by {end} before this line")
+                return 0
+            self.pos += 1
+            if kw in handlers:
+                self._run(line, handlers[kw])
+            elif point is not None and is_wid(kw):
+                self._run(line, point)
+            else:
+                self.log.error(line.number, line.text, f"unexpected line in {what}")
+        self.log.error(self.last_line, "", f"{what} is not closed by {end} at the end of the file")
+        return 0
+
+    def _once(self, seen: dict[str, int], line: Line) -> None:
+        """Header lines may appear once per block; a repeat is an error."""
+        if line.keyword in seen:
+            raise _Bad(f"{line.keyword} repeated (first on line {seen[line.keyword]})")
+        seen[line.keyword] = line.number
+
+    # -- file -----------------------------------------------------------------------------
+    def parse(self) -> Rndf:
+        rndf = Rndf(path=self.log.path, name="", num_segments=-1, num_zones=-1)
+        seen: dict[str, int] = {}
+
+        def header(key: str, store: Callable[[str], None]) -> Handler:
+            def fn(line: Line) -> None:
+                self._once(seen, line)
+                store(_args(line, 1)[0])
+
+            return fn
+
+        heads = {
+            "RNDF_name": header("RNDF_name", lambda v: setattr(rndf, "name", v)),
+            "num_segments": header("num_segments", lambda v: setattr(rndf, "num_segments", _int(v, "num_segments"))),
+            "num_zones": header("num_zones", lambda v: setattr(rndf, "num_zones", _int(v, "num_zones"))),
+            "format_version": header("format_version", lambda v: setattr(rndf, "format_version", v)),
+            "creation_date": header("creation_date", lambda v: setattr(rndf, "creation_date", v)),
+        }
+        handlers: dict[str, Handler] = {
+            **heads,
+            "segment": lambda line: rndf.segments.append(self._segment(line)),
+            "zone": lambda line: rndf.zones.append(self._zone(line)),
+        }
+        end_line = self._block("the file", "end_file", handlers, outer=set())
+        for key in ("RNDF_name", "num_segments", "num_zones"):
+            if key not in seen:
+                self.log.error(1, "", f"the file has no {key} line")
+        if end_line and (extra := self._peek()) is not None:
+            self.log.error(extra.number, extra.text, "text after end_file")
+        rndf.header_lines = seen
+        validate(rndf, self.log)
+        rndf.warnings = self.log.warnings
+        return rndf
+
+    # -- segments and lanes ---------------------------------------------------------------
+    def _segment(self, line: Line) -> Segment:
+        seg = Segment(id=_int(_args(line, 1)[0], "segment id"), num_lanes=-1, line=line.number)
+        seen: dict[str, int] = {}
+
+        def num_lanes(ln: Line) -> None:
+            self._once(seen, ln)
+            seg.num_lanes = _int(_args(ln, 1)[0], "num_lanes")
+            seg.num_lanes_line = ln.number
+
+        def name(ln: Line) -> None:
+            self._once(seen, ln)
+            seg.name = _args(ln, 1)[0]
+
+        def lane(ln: Line) -> None:
+            seg.lanes.append(self._lane(ln, seg.id))
+
+        self._block(f"segment {seg.id}", "end_segment",
+                    {"num_lanes": num_lanes, "segment_name": name, "lane": lane}, outer=_TOP)
+        if "num_lanes" not in seen:
+            self.log.error(line.number, line.text, f"segment {seg.id} has no num_lanes line")
+        return seg
+
+    def _lane(self, line: Line, segment: int) -> Lane:
+        lid = _lane_id(_args(line, 1)[0])
+        if lid.a != segment:
+            raise _Bad(f"lane {lid} is inside segment {segment}")
+        lane = Lane(id=lid, num_waypoints=-1, line=line.number)
+        seen: dict[str, int] = {}
+        first_point = [0]
+
+        def header(attr: str, conv: Callable[[str], object]) -> Handler:
+            def fn(ln: Line) -> None:
+                self._once(seen, ln)
+                if first_point[0]:
+                    self.log.warn(ln.number, ln.text, f"{ln.keyword} after the waypoints (DARPA puts it before)")
+                setattr(lane, attr, conv(_args(ln, 1)[0]))
+                seen[f"{attr}_line"] = ln.number
+
+            return fn
+
+        def checkpoint(ln: Line) -> None:
+            wid_s, num_s = _args(ln, 2)
+            lane.checkpoints.append(Checkpoint(_wid(wid_s), _int(num_s, "checkpoint number"), ln.number))
+
+        def stop(ln: Line) -> None:
+            lane.stops.append(_wid(_args(ln, 1)[0]))
+            lane.stop_lines.append(ln.number)
+
+        def exit_(ln: Line) -> None:
+            a, b = _args(ln, 2)
+            lane.exits.append(Exit(_wid(a), _wid(b), ln.number))
+
+        def point(ln: Line) -> None:
+            first_point[0] = first_point[0] or ln.number
+            lane.waypoints.append(_point(ln))
+
+        self._block(f"lane {lid}", "end_lane", {
+            "num_waypoints": header("num_waypoints", lambda v: _int(v, "num_waypoints")),
+            "lane_width": header("width_ft", lambda v: _float(v, "lane_width")),
+            "left_boundary": header("left_boundary", str),
+            "right_boundary": header("right_boundary", str),
+            "checkpoint": checkpoint, "stop": stop, "exit": exit_,
+        }, outer={"lane", "end_segment"} | _TOP, point=point)
+        if "num_waypoints" not in seen:
+            self.log.error(line.number, line.text, f"lane {lid} has no num_waypoints line")
+        lane.num_waypoints_line = seen.get("num_waypoints_line", line.number)
+        return lane
+
+    # -- zones ----------------------------------------------------------------------------
+    def _zone(self, line: Line) -> Zone:
+        zone = Zone(id=_int(_args(line, 1)[0], "zone id"), num_spots=-1, line=line.number)
+        seen: dict[str, int] = {}
+
+        def num_spots(ln: Line) -> None:
+            self._once(seen, ln)
+            zone.num_spots = _int(_args(ln, 1)[0], "num_spots")
+            zone.num_spots_line = ln.number
+
+        def name(ln: Line) -> None:
+            self._once(seen, ln)
+            zone.name = _args(ln, 1)[0]
+
+        def perimeter(ln: Line) -> None:
+            self._once(seen, ln)
+            zone.perimeter = self._perimeter(ln, zone.id)
+
+        def spot(ln: Line) -> None:
+            zone.spots.append(self._spot(ln, zone.id))
+
+        self._block(f"zone {zone.id}", "end_zone", {
+            "num_spots": num_spots, "zone_name": name, "perimeter": perimeter, "spot": spot,
+        }, outer=_TOP)
+        if "num_spots" not in seen:
+            self.log.error(line.number, line.text, f"zone {zone.id} has no num_spots line")
+        if zone.perimeter is None:
+            self.log.error(line.number, line.text, f"zone {zone.id} has no perimeter")
+        return zone
+
+    def _perimeter(self, line: Line, zone: int) -> Perimeter:
+        pid = _lane_id(_args(line, 1)[0])
+        if pid != LaneId(zone, 0):
+            raise _Bad(f"the perimeter of zone {zone} must be {zone}.0, not {pid}")
+        per = Perimeter(id=pid, num_points=-1, line=line.number)
+        seen: dict[str, int] = {}
+
+        def num_points(ln: Line) -> None:
+            self._once(seen, ln)
+            per.num_points = _int(_args(ln, 1)[0], "num_perimeterpoints")
+            per.num_points_line = ln.number
+            if per.exits or per.points:
+                # swri_site_visit_with_zones.rndf zone 4 does this; teams' parsers accepted it.
+                self.log.warn(ln.number, ln.text, "num_perimeterpoints after exit or point lines (DARPA puts it first)")
+
+        def exit_(ln: Line) -> None:
+            a, b = _args(ln, 2)
+            per.exits.append(Exit(_wid(a), _wid(b), ln.number))
+
+        def point(ln: Line) -> None:
+            per.points.append(_point(ln))
+
+        self._block(f"perimeter {pid}", "end_perimeter",
+                    {"num_perimeterpoints": num_points, "exit": exit_},
+                    outer={"spot", "end_zone"} | _TOP, point=point)
+        if "num_perimeterpoints" not in seen:
+            self.log.error(line.number, line.text, f"perimeter {pid} has no num_perimeterpoints line")
+        return per
+
+    def _spot(self, line: Line, zone: int) -> Spot:
+        sid = _lane_id(_args(line, 1)[0])
+        if sid.a != zone or sid.b == 0:
+            raise _Bad(f"spot {sid} is not a spot id {zone}.N (N >= 1) of zone {zone}")
+        spot = Spot(id=sid, line=line.number)
+        seen: dict[str, int] = {}
+
+        def width(ln: Line) -> None:
+            self._once(seen, ln)
+            spot.width_ft = _float(_args(ln, 1)[0], "spot_width")
+
+        def checkpoint(ln: Line) -> None:
+            wid_s, num_s = _args(ln, 2)
+            spot.checkpoints.append(Checkpoint(_wid(wid_s), _int(num_s, "checkpoint number"), ln.number))
+
+        def point(ln: Line) -> None:
+            spot.points.append(_point(ln))
+
+        self._block(f"spot {sid}", "end_spot", {"spot_width": width, "checkpoint": checkpoint},
+                    outer={"spot", "end_zone", "perimeter"} | _TOP, point=point)
+        return spot
+
+
+def parse_rndf(text: str, path: str | Path = "<string>") -> Rndf:
+    """Parse RNDF text; raises RndfError listing every error found."""
+    parser = _Parser(text, str(path))
+    rndf = parser.parse()
+    if parser.log.errors:
+        raise RndfError(sorted(parser.log.errors, key=lambda e: e.line))
+    return rndf
+
+
+def load_rndf(path: str | Path) -> Rndf:
+    """Read and parse an RNDF file (any of LF/CRLF, latin-1 tolerant)."""
+    p = Path(path)
+    return parse_rndf(p.read_bytes().decode("utf-8", errors="replace"), p)
