@@ -1,0 +1,174 @@
+"""RANSAC line fit, thesis Appendix A4, vectorized over hypotheses.
+
+All hypotheses are drawn at once, their small least-squares systems solved in one batched
+`np.linalg.solve`, and all of them scored against all points in one `(hypotheses, points)`
+array. Candidate fits from outside (the last lane result, as the Rake Edge Detector seeds it,
+thesis 6.1) are scored alongside. The top k *distinct* fits are returned, best first, because
+the Road Tracker uses the alternatives (A4, last paragraph).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from modules.lanegeom.difference import fit_difference
+
+
+@dataclass(frozen=True, slots=True)
+class RansacParams:
+    """Knobs of A4. The match cutoff grows linearly from `cutoff_min` at `dist_min` to
+    `cutoff_max` at `dist_max` (clamped outside), stricter near the vehicle."""
+
+    order: int = 2
+    n_hypotheses: int = 200
+    sample_size: int = 0  # points per hypothesis; 0 = the minimum, order + 1
+    cutoff_min: float = 0.15  # m
+    cutoff_max: float = 0.5  # m
+    dist_min: float = 5.0  # m ahead
+    dist_max: float = 40.0  # m ahead
+    top_k: int = 3
+    distinct: float = 0.1  # m^2; returned fits differ from each other by more (A1 over dist_min..dist_max)
+    refine: bool = True  # refit each returned fit to its inliers (least squares, A2)
+
+    def __post_init__(self) -> None:
+        if self.order not in (1, 2):
+            raise ValueError(f"order must be 1 or 2, got {self.order}")
+        if self.sample_size and self.sample_size < self.order + 1:
+            raise ValueError(f"sample_size must be >= {self.order + 1} for order {self.order}, got {self.sample_size}")
+        if self.n_hypotheses < 0 or self.top_k < 1:
+            raise ValueError(f"need n_hypotheses >= 0 and top_k >= 1, got {self.n_hypotheses}, {self.top_k}")
+
+
+@dataclass(frozen=True, slots=True)
+class RansacCandidate:
+    """One returned fit: `[a, b, c]`, its inlier count and inlier sum of squared X distances."""
+
+    coeffs: np.ndarray
+    inliers: int
+    sse: float
+    seed_index: int | None  # which seed it came from, None for a random hypothesis
+    inlier_mask: np.ndarray
+
+    @property
+    def seeded(self) -> bool:
+        return self.seed_index is not None
+
+
+def match_cutoff(y: np.ndarray, p: RansacParams) -> np.ndarray:
+    """Per-point X-distance cutoff (A4 step 2)."""
+    return np.interp(y, [p.dist_min, p.dist_max], [p.cutoff_min, p.cutoff_max])
+
+
+def ransac_fit(
+    x: np.ndarray,
+    y: np.ndarray,
+    params: RansacParams | None = None,
+    rng: np.random.Generator | None = None,
+    seeds: np.ndarray | None = None,
+) -> list[RansacCandidate]:
+    """Top-k distinct RANSAC fits of x as a polynomial in y, best first (empty if too few points).
+
+    `seeds` is an `(m, 3)` array of `[a, b, c]` candidate fits scored with the hypotheses; on a
+    tie a seed wins. `rng` makes the result reproducible (default: a fresh unseeded Generator).
+    """
+    p = params or RansacParams()
+    rng = rng if rng is not None else np.random.default_rng()
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    k = p.order + 1
+    seeds_y = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
+    if x.size < k and not len(seeds_y):
+        return []
+    # Work in t = (y - mid)/half in [-1, 1] so the batched normal equations stay well conditioned.
+    mid = 0.5 * (y.max() + y.min())
+    half = max(0.5 * (y.max() - y.min()), 1e-9)
+    t = (y - mid) / half
+    powers = np.vander(t, 3)  # (n, 3): t^2, t, 1
+    hyp = _hypotheses(x, t, p, rng) if x.size >= k else np.zeros((0, 3))
+    cand = np.vstack([_to_t(seeds_y, mid, half), hyp])
+    n_seeds = len(seeds_y)
+    cutoff = match_cutoff(y, p)
+    count, sse, mask = _score(cand, powers, x, cutoff)
+    order = np.lexsort((sse, -count))  # stable: seeds (first rows) win exact ties
+    chosen = _distinct(cand, order, p, mid, half)
+    out = []
+    for i in chosen:
+        coeffs, m = cand[i], mask[i]
+        if p.refine and m.sum() >= k:
+            refined = _lstsq_t(t[m], x[m], p.order)
+            rc, rs, rm = _score(refined[None, :], powers, x, cutoff)
+            if (rc[0], -rs[0]) >= (count[i], -sse[i]):
+                coeffs, m = refined, rm[0]
+        c, s = _score(coeffs[None, :], powers, x, cutoff)[:2]
+        out.append(RansacCandidate(
+            coeffs=_from_t(coeffs, mid, half), inliers=int(c[0]), sse=float(s[0]),
+            seed_index=int(i) if i < n_seeds else None, inlier_mask=m,
+        ))
+    out.sort(key=lambda r: (-r.inliers, r.sse))
+    return out
+
+
+def _hypotheses(x: np.ndarray, t: np.ndarray, p: RansacParams, rng: np.random.Generator) -> np.ndarray:
+    """`(h, 3)` t-space fits of random point subsets (A4 step 1); degenerate subsets dropped."""
+    k = p.order + 1
+    s = min(p.sample_size or k, x.size)
+    if p.n_hypotheses == 0:
+        return np.zeros((0, 3))
+    # Random keys + argpartition draw every subset without replacement in one call.
+    idx = np.argpartition(rng.random((p.n_hypotheses, x.size)), s - 1, axis=1)[:, :s]
+    ts, xs = t[idx], x[idx]
+    design = np.stack([ts**j for j in range(p.order, -1, -1)], axis=-1)  # (h, s, k)
+    normal = np.einsum("hsi,hsj->hij", design, design)
+    rhs = np.einsum("hsi,hs->hi", design, xs)
+    ok = np.abs(np.linalg.det(normal)) > 1e-10
+    normal[~ok] = np.eye(k)
+    sol = np.linalg.solve(normal[ok], rhs[ok][..., None])[..., 0]
+    full = np.zeros((sol.shape[0], 3))
+    full[:, 3 - k:] = sol
+    return full
+
+
+def _score(cand: np.ndarray, powers: np.ndarray, x: np.ndarray, cutoff: np.ndarray):
+    """Inlier counts, inlier sums of squared X distances and inlier masks (A4 steps 2-3)."""
+    res = np.abs(x[None, :] - cand @ powers.T)
+    mask = res < cutoff[None, :]
+    return mask.sum(axis=1), np.where(mask, res * res, 0.0).sum(axis=1), mask
+
+
+def _distinct(cand: np.ndarray, order: np.ndarray, p: RansacParams, mid: float, half: float) -> list[int]:
+    """Up to top_k indices in rank order, each differing from those before by more than `distinct`."""
+    ys = _from_t_many(cand[order], mid, half)
+    alive = np.ones(len(order), dtype=bool)
+    chosen: list[int] = []
+    while alive.any() and len(chosen) < p.top_k:
+        j = int(np.argmax(alive))  # the best one still alive
+        chosen.append(int(order[j]))
+        alive &= fit_difference(ys, ys[j], p.dist_min, p.dist_max) > p.distinct
+    return chosen
+
+
+def _lstsq_t(t: np.ndarray, x: np.ndarray, order: int) -> np.ndarray:
+    sol, *_ = np.linalg.lstsq(np.vander(t, order + 1), x, rcond=None)
+    full = np.zeros(3)
+    full[3 - (order + 1):] = sol
+    return full
+
+
+def _to_t(coeffs: np.ndarray, mid: float, half: float) -> np.ndarray:
+    """y-space `[a, b, c]` rows to t-space, with y = mid + half*t."""
+    a, b, c = coeffs[:, 0], coeffs[:, 1], coeffs[:, 2]
+    return np.column_stack([a * half**2, (2 * a * mid + b) * half, (a * mid + b) * mid + c])
+
+
+def _from_t_many(coeffs: np.ndarray, mid: float, half: float) -> np.ndarray:
+    a_t, b_t, c_t = coeffs[:, 0], coeffs[:, 1], coeffs[:, 2]
+    a = a_t / half**2
+    b = b_t / half - 2.0 * a_t * mid / half**2
+    c = c_t - b_t * mid / half + a_t * mid**2 / half**2
+    return np.column_stack([a, b, c])
+
+
+def _from_t(coeffs: np.ndarray, mid: float, half: float) -> np.ndarray:
+    return _from_t_many(coeffs[None, :], mid, half)[0]
