@@ -1,0 +1,70 @@
+"""`dexlaunch pub`, `echo` and `topics` across real processes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from tests.conftest import REPO
+
+
+def dexlaunch(*args: str, timeout: float = 30) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "dexlaunch", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_pub_to_echo(hub) -> None:
+    _bus, ep = hub
+    echo = subprocess.Popen(
+        [sys.executable, "-m", "dexlaunch", "echo", "dex/vehicle/state", "--connect", ep,
+         "--json", "--count", "3", "--timeout", "20"],
+        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pub = dexlaunch("pub", "dex/vehicle/state", "{latitude: 41.5, longitude: -81.6, heading: 90}",
+                        "--connect", ep, "--rate", "20", "--count", "60")
+        assert pub.returncode == 0, pub.stderr
+        out, err = echo.communicate(timeout=30)
+    finally:
+        if echo.poll() is None:
+            echo.kill()
+            echo.wait(timeout=5)
+    assert echo.returncode == 0, err
+    msgs = [json.loads(line) for line in out.splitlines()]
+    assert len(msgs) == 3
+    assert msgs[0]["topic"] == "dex/vehicle/state"
+    assert msgs[0]["latitude"] == 41.5 and msgs[0]["source"] == "dexlaunch-pub"
+
+
+def test_pub_refuses_bad_field_and_names_it() -> None:
+    r = dexlaunch("pub", "dex/vehicle/state", "{latitude: 141.5, longitude: -81.6, heading: 0}",
+                  "--connect", "tcp/127.0.0.1:1")
+    assert r.returncode == 2
+    assert "latitude" in r.stderr and "141.5" in r.stderr
+
+
+def test_echo_unknown_topic_lists_known_ones() -> None:
+    r = dexlaunch("echo", "dex/nope", "--connect", "tcp/127.0.0.1:1")
+    assert r.returncode == 2 and "dex/vehicle/state" in r.stderr
+
+
+def test_echo_times_out_with_exit_1(hub) -> None:
+    _bus, ep = hub
+    r = dexlaunch("echo", "dex/route/plan", "--connect", ep, "--timeout", "0.5")
+    assert r.returncode == 1 and "no message" in r.stderr
+
+
+def test_topics_lists_live_topic_with_rate(hub) -> None:
+    _bus, ep = hub
+    pub = subprocess.Popen(
+        [sys.executable, "-m", "dexlaunch", "pub", "dex/route/plan", "{lanes: ['1.1']}",
+         "--connect", ep, "--rate", "20", "--count", "200"],
+        cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        r = dexlaunch("topics", "--connect", ep, "--duration", "2", "--json")
+    finally:
+        pub.kill()
+        pub.wait(timeout=5)
+    rows = {row["key"]: row for row in json.loads(r.stdout)}
+    assert rows["dex/route/plan"]["model"] == "RoutePlan"
+    assert rows["dex/route/plan"]["rate_hz"] > 5
