@@ -31,32 +31,27 @@ class Line:
 
 
 def lines(text: str, log: IssueLog) -> Iterator[Line]:
-    """Non-blank lines with comments removed. An unclosed comment is an error at its start."""
-    in_comment_since = 0
+    """Non-blank lines with `/* ... */` comments removed.
+
+    Comments end at the end of their line: the real files never continue one, and a C-style
+    runaway comment would swallow the rest of the file into a cascade of errors. An unclosed
+    `/*` is one error at its line.
+    """
     for number, raw in enumerate(text.splitlines(), start=1):
         kept: list[str] = []
         rest = raw
-        while rest:
-            if in_comment_since:
-                end = rest.find("*/")
-                if end < 0:
-                    rest = ""
-                    break
-                rest = rest[end + 2 :]
-                in_comment_since = 0
-            else:
-                start = rest.find("/*")
-                if start < 0:
-                    kept.append(rest)
-                    break
-                kept.append(rest[:start])
-                rest = rest[start + 2 :]
-                in_comment_since = number
+        while (start := rest.find("/*")) >= 0:
+            kept.append(rest[:start])
+            end = rest.find("*/", start + 2)
+            if end < 0:
+                log.error(number, raw.strip(), "comment is not closed with */ on its line")
+                rest = ""
+                break
+            rest = rest[end + 2 :]
+        kept.append(rest)
         tokens = tuple("".join(kept).split())
         if tokens:
             yield Line(number, tokens)
-    if in_comment_since:
-        log.error(in_comment_since, "/*", "comment is never closed with */")
 
 
 def is_wid(token: str) -> bool:

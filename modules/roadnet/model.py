@@ -78,6 +78,7 @@ class Lane:
     exits: list[Exit] = field(default_factory=list)
     line: int = 0
     num_waypoints_line: int = 0
+    unreadable: int = 0  # point lines that were errors (already reported)
     stop_lines: list[int] = field(default_factory=list)
 
     @property
@@ -103,6 +104,7 @@ class Perimeter:
     exits: list[Exit] = field(default_factory=list)
     line: int = 0
     num_points_line: int = 0
+    unreadable: int = 0
 
 
 @dataclass
@@ -112,6 +114,7 @@ class Spot:
     points: list[Waypoint] = field(default_factory=list)
     checkpoints: list[Checkpoint] = field(default_factory=list)
     line: int = 0
+    unreadable: int = 0
 
 
 @dataclass

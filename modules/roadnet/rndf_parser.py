@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 from modules.roadnet.errors import IssueLog, RndfError
 from modules.roadnet.lexer import Line, is_lane_id, is_wid, lines
@@ -32,6 +33,20 @@ from modules.roadnet.validate import validate
 
 class _Bad(ValueError):
     """A line that cannot be read; the message is the reason."""
+
+
+class _BadHead(_Bad):
+    """The opening line of a block cannot be read: the whole block is skipped."""
+
+
+T = TypeVar("T")
+
+
+def _head(fn: Callable[[], T]) -> T:
+    try:
+        return fn()
+    except _Bad as exc:
+        raise _BadHead(str(exc)) from None
 
 
 def _args(line: Line, n: int) -> tuple[str, ...]:
@@ -88,6 +103,15 @@ def _point(line: Line) -> Waypoint:
     return Waypoint(wid, lat, lon, line.number)
 
 
+def _counted(owner: Lane | Perimeter | Spot, line: Line) -> Waypoint:
+    """A point line; an unreadable one is counted so the block's count check stays quiet."""
+    try:
+        return _point(line)
+    except _Bad:
+        owner.unreadable += 1
+        raise
+
+
 Handler = Callable[[Line], None]
 _TOP = {"segment", "zone", "end_file"}
 
@@ -138,6 +162,21 @@ class _Parser:
         self.log.error(self.last_line, "", f"{what} is not closed by {end} at the end of the file")
         return 0
 
+    def _guard(self, line: Line, end: str, outer: set[str], body: Callable[[], None]) -> None:
+        """Run a block parser; if its opening line is unreadable, skip the block."""
+        try:
+            body()
+        except _BadHead as exc:
+            self._skip(line, str(exc), end, outer)
+
+    def _skip(self, line: Line, reason: str, end: str, outer: set[str]) -> None:
+        """Report a block whose id is unreadable once, and skip its body quietly."""
+        self.log.error(line.number, line.text, reason)
+        while (nxt := self._peek()) is not None and nxt.keyword not in outer:
+            self.pos += 1
+            if nxt.keyword == end:
+                return
+
     def _once(self, seen: dict[str, int], line: Line) -> None:
         """Header lines may appear once per block; a repeat is an error."""
         if line.keyword in seen:
@@ -165,8 +204,10 @@ class _Parser:
         }
         handlers: dict[str, Handler] = {
             **heads,
-            "segment": lambda line: rndf.segments.append(self._segment(line)),
-            "zone": lambda line: rndf.zones.append(self._zone(line)),
+            "segment": lambda line: self._guard(line, "end_segment", _TOP,
+                                                lambda: rndf.segments.append(self._segment(line))),
+            "zone": lambda line: self._guard(line, "end_zone", _TOP,
+                                             lambda: rndf.zones.append(self._zone(line))),
         }
         end_line = self._block("the file", "end_file", handlers, outer=set())
         for key in ("RNDF_name", "num_segments", "num_zones"):
@@ -181,7 +222,8 @@ class _Parser:
 
     # -- segments and lanes ---------------------------------------------------------------
     def _segment(self, line: Line) -> Segment:
-        seg = Segment(id=_int(_args(line, 1)[0], "segment id"), num_lanes=-1, line=line.number)
+        seg_id = _head(lambda: _int(_args(line, 1)[0], "segment id"))
+        seg = Segment(id=seg_id, num_lanes=-1, line=line.number)
         seen: dict[str, int] = {}
 
         def num_lanes(ln: Line) -> None:
@@ -194,7 +236,8 @@ class _Parser:
             seg.name = _args(ln, 1)[0]
 
         def lane(ln: Line) -> None:
-            seg.lanes.append(self._lane(ln, seg.id))
+            self._guard(ln, "end_lane", {"lane", "end_segment"} | _TOP,
+                        lambda: seg.lanes.append(self._lane(ln, seg.id)))
 
         self._block(f"segment {seg.id}", "end_segment",
                     {"num_lanes": num_lanes, "segment_name": name, "lane": lane}, outer=_TOP)
@@ -203,9 +246,9 @@ class _Parser:
         return seg
 
     def _lane(self, line: Line, segment: int) -> Lane:
-        lid = _lane_id(_args(line, 1)[0])
+        lid = _head(lambda: _lane_id(_args(line, 1)[0]))
         if lid.a != segment:
-            raise _Bad(f"lane {lid} is inside segment {segment}")
+            self.log.error(line.number, line.text, f"lane {lid} is inside segment {segment}")
         lane = Lane(id=lid, num_waypoints=-1, line=line.number)
         seen: dict[str, int] = {}
         first_point = [0]
@@ -234,7 +277,7 @@ class _Parser:
 
         def point(ln: Line) -> None:
             first_point[0] = first_point[0] or ln.number
-            lane.waypoints.append(_point(ln))
+            lane.waypoints.append(_counted(lane, ln))
 
         self._block(f"lane {lid}", "end_lane", {
             "num_waypoints": header("num_waypoints", lambda v: _int(v, "num_waypoints")),
@@ -250,7 +293,8 @@ class _Parser:
 
     # -- zones ----------------------------------------------------------------------------
     def _zone(self, line: Line) -> Zone:
-        zone = Zone(id=_int(_args(line, 1)[0], "zone id"), num_spots=-1, line=line.number)
+        zone_id = _head(lambda: _int(_args(line, 1)[0], "zone id"))
+        zone = Zone(id=zone_id, num_spots=-1, line=line.number)
         seen: dict[str, int] = {}
 
         def num_spots(ln: Line) -> None:
@@ -264,10 +308,12 @@ class _Parser:
 
         def perimeter(ln: Line) -> None:
             self._once(seen, ln)
-            zone.perimeter = self._perimeter(ln, zone.id)
+            self._guard(ln, "end_perimeter", {"spot", "end_zone"} | _TOP,
+                        lambda: setattr(zone, "perimeter", self._perimeter(ln, zone.id)))
 
         def spot(ln: Line) -> None:
-            zone.spots.append(self._spot(ln, zone.id))
+            self._guard(ln, "end_spot", {"spot", "end_zone", "perimeter"} | _TOP,
+                        lambda: zone.spots.append(self._spot(ln, zone.id)))
 
         self._block(f"zone {zone.id}", "end_zone", {
             "num_spots": num_spots, "zone_name": name, "perimeter": perimeter, "spot": spot,
@@ -279,9 +325,9 @@ class _Parser:
         return zone
 
     def _perimeter(self, line: Line, zone: int) -> Perimeter:
-        pid = _lane_id(_args(line, 1)[0])
+        pid = _head(lambda: _lane_id(_args(line, 1)[0]))
         if pid != LaneId(zone, 0):
-            raise _Bad(f"the perimeter of zone {zone} must be {zone}.0, not {pid}")
+            self.log.error(line.number, line.text, f"the perimeter of zone {zone} must be {zone}.0, not {pid}")
         per = Perimeter(id=pid, num_points=-1, line=line.number)
         seen: dict[str, int] = {}
 
@@ -298,7 +344,7 @@ class _Parser:
             per.exits.append(Exit(_wid(a), _wid(b), ln.number))
 
         def point(ln: Line) -> None:
-            per.points.append(_point(ln))
+            per.points.append(_counted(per, ln))
 
         self._block(f"perimeter {pid}", "end_perimeter",
                     {"num_perimeterpoints": num_points, "exit": exit_},
@@ -308,9 +354,9 @@ class _Parser:
         return per
 
     def _spot(self, line: Line, zone: int) -> Spot:
-        sid = _lane_id(_args(line, 1)[0])
+        sid = _head(lambda: _lane_id(_args(line, 1)[0]))
         if sid.a != zone or sid.b == 0:
-            raise _Bad(f"spot {sid} is not a spot id {zone}.N (N >= 1) of zone {zone}")
+            self.log.error(line.number, line.text, f"spot {sid} is not a spot id {zone}.N (N >= 1) of zone {zone}")
         spot = Spot(id=sid, line=line.number)
         seen: dict[str, int] = {}
 
@@ -323,7 +369,7 @@ class _Parser:
             spot.checkpoints.append(Checkpoint(_wid(wid_s), _int(num_s, "checkpoint number"), ln.number))
 
         def point(ln: Line) -> None:
-            spot.points.append(_point(ln))
+            spot.points.append(_counted(spot, ln))
 
         self._block(f"spot {sid}", "end_spot", {"spot_width": width, "checkpoint": checkpoint},
                     outer={"spot", "end_zone", "perimeter"} | _TOP, point=point)

@@ -22,8 +22,10 @@ def _count(log: IssueLog, line: int, what: str, declared: int, found: int) -> No
         log.error(line, f"{what} {declared}", f"{what} says {declared} but {found} found")
 
 
-def _sequence(log: IssueLog, owner: LaneId, kind: str, points: list[Waypoint]) -> None:
+def _sequence(log: IssueLog, owner: LaneId, kind: str, points: list[Waypoint], unreadable: int) -> None:
     """Point k of lane a.b must be a.b.k: the ids are the order of travel."""
+    if unreadable:  # positions are unknown once a line was lost; that line is the error
+        return
     for k, p in enumerate(points, start=1):
         if p.id.lane != owner:
             log.error(p.line, str(p.id), f"waypoint {p.id} is listed in {kind} {owner}")
@@ -107,8 +109,9 @@ def validate(rndf: Rndf, log: IssueLog) -> None:
     for seg in rndf.segments:
         _count(log, seg.num_lanes_line or seg.line, "num_lanes", seg.num_lanes, len(seg.lanes))
         for lane in seg.lanes:
-            _count(log, lane.num_waypoints_line or lane.line, "num_waypoints", lane.num_waypoints, len(lane.waypoints))
-            _sequence(log, lane.id, "lane", lane.waypoints)
+            _count(log, lane.num_waypoints_line or lane.line, "num_waypoints", lane.num_waypoints,
+                   len(lane.waypoints) + lane.unreadable)
+            _sequence(log, lane.id, "lane", lane.waypoints, lane.unreadable)
             _refs(log, known, lane.id, "lane",
                   [("checkpoint", c.line, c.waypoint, True) for c in lane.checkpoints]
                   + [("stop", ln, w, True) for w, ln in zip(lane.stops, lane.stop_lines, strict=False)])
@@ -117,11 +120,12 @@ def validate(rndf: Rndf, log: IssueLog) -> None:
         _count(log, z.num_spots_line or z.line, "num_spots", z.num_spots, len(z.spots))
         if z.perimeter is not None:
             per = z.perimeter
-            _count(log, per.num_points_line or per.line, "num_perimeterpoints", per.num_points, len(per.points))
-            _sequence(log, per.id, "perimeter", per.points)
+            _count(log, per.num_points_line or per.line, "num_perimeterpoints", per.num_points,
+                   len(per.points) + per.unreadable)
+            _sequence(log, per.id, "perimeter", per.points, per.unreadable)
             _exits(log, known, per.id, "perimeter", per.exits)
         for s in z.spots:
-            _sequence(log, s.id, "spot", s.points)
-            if len(s.points) != 2:
+            _sequence(log, s.id, "spot", s.points, s.unreadable)
+            if len(s.points) + s.unreadable != 2:
                 log.error(s.line, f"spot {s.id}", f"spot {s.id} has {len(s.points)} waypoints; a spot has exactly 2")
             _refs(log, known, s.id, "spot", [("checkpoint", c.line, c.waypoint, True) for c in s.checkpoints])
