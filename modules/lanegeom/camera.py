@@ -78,7 +78,7 @@ class PinholeCamera:
         h_gi = self.ground_to_image_homography()
         return CameraCalibration(
             calibration_id=calibration_id, size=self.size,
-            ground_from_image=np.linalg.inv(h_gi), camera_matrix=self.intrinsics.matrix,
+            ground_from_image=_normalised(np.linalg.inv(h_gi)), camera_matrix=self.intrinsics.matrix,
             distortion=np.zeros(5), mount=self.mount,
         )
 
@@ -116,7 +116,10 @@ class CameraCalibration:
         import cv2
 
         k = np.asarray(self.camera_matrix, dtype=float)
-        out = cv2.undistortPoints(ij.reshape(-1, 1, 2), k, np.asarray(self.distortion, dtype=float), P=k)
+        # More iterations than undistortPoints' default 5, which leaves pixels of error near the
+        # corners of strongly distorted lenses.
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10)
+        out = cv2.undistortPoints(ij.reshape(-1, 1, 2), k, np.asarray(self.distortion, dtype=float), R=None, P=k, criteria=criteria)
         return out.reshape(-1, 2)
 
     def distort_pixels(self, ij: np.ndarray) -> np.ndarray:
@@ -133,6 +136,11 @@ class CameraCalibration:
             norm = np.column_stack([(ij[ok, 0] - k[0, 2]) / k[0, 0], (ij[ok, 1] - k[1, 2]) / k[1, 1], np.ones(ok.sum())])
             proj, _ = cv2.projectPoints(norm.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), k, np.asarray(self.distortion, dtype=float))
             out[ok] = proj.reshape(-1, 2)
+            # The polynomial lens model folds points far outside the field of view back into
+            # the image; keep only points that undistort back to where they came from.
+            back = self.undistort_pixels(out[ok])
+            folded = np.linalg.norm(back - ij[ok], axis=1) > 0.5
+            out[np.flatnonzero(ok)[folded]] = np.nan
         return out
 
     def image_to_ground(self, ij: np.ndarray, undistorted: bool = False) -> np.ndarray:
@@ -177,3 +185,8 @@ def _apply_homography(h: np.ndarray, pts: np.ndarray) -> np.ndarray:
         out = hom[:, :2] / w
     out[(w[:, 0] <= 0) | ~np.isfinite(w[:, 0])] = np.nan
     return out
+
+
+def _normalised(h: np.ndarray) -> np.ndarray:
+    """Scale by the largest |entry| (sign kept) so files show readable numbers."""
+    return h / np.abs(h).max()
