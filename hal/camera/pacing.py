@@ -90,3 +90,33 @@ class SequenceGaps:
 
     def reset(self) -> None:
         self.last = None
+
+
+class LateReads:
+    """Counts reads that came more than half a period after their slot on an absolute grid.
+
+    Frames the device dropped (`skipped`) move the slot on without counting as late. After a
+    stall longer than a period the grid restarts at the late frame, so one stall counts once.
+    """
+
+    def __init__(self, period_ns: int) -> None:
+        self.period_ns = period_ns
+        self.next_ns: int | None = None
+        self.late = 0
+
+    def feed(self, arrival_ns: int, skipped: int = 0) -> bool:
+        if self.period_ns <= 0:
+            return False
+        if self.next_ns is None:
+            self.next_ns = arrival_ns + self.period_ns
+            return False
+        due = self.next_ns + skipped * self.period_ns
+        is_late = arrival_ns - due > self.period_ns // 2
+        self.next_ns = due + self.period_ns
+        if arrival_ns >= self.next_ns:
+            self.next_ns = arrival_ns + self.period_ns
+        self.late += is_late
+        return is_late
+
+    def reset(self) -> None:
+        self.next_ns = None

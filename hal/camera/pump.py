@@ -1,0 +1,165 @@
+"""The camera node's work without the runtime: open, read, convert, publish, reconnect.
+
+Kept apart from hal.camera.node so the benchmark and tests can drive it directly, and so the
+counting (dropped frames, late reads, reconnects) is visible in one place.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from hal.camera.base import Camera
+from hal.camera.convert import convert
+from hal.camera.errors import (
+    CameraDisconnected,
+    CameraError,
+    CameraNotFound,
+    EndOfStream,
+)
+from hal.camera.frame import Frame, to_message
+from hal.camera.pacing import Decimator, LateReads, SequenceGaps
+from hal.camera.registry import open_camera
+from hal.camera.spec import CameraSpec, parse_spec
+from topics.messages import CameraFrame, PixelEncoding
+
+log = logging.getLogger("hal.camera")
+
+#: Schemes whose `fps=` the node may fill in from its own `fps` parameter.
+FPS_SCHEMES = ("file", "images", "v4l2", "iidc")
+RETRY_MIN_S, RETRY_MAX_S = 0.2, 2.0
+
+
+@dataclass
+class PumpStats:
+    frames: int = 0  # frames read from the camera
+    published: int = 0
+    dropped: int = 0  # frames the device skipped (sequence gaps)
+    late: int = 0  # reads more than half a period after their slot
+    decimated: int = 0  # frames left out to hold the node's rate
+    reconnects: int = 0
+    connected: bool = False
+    finished: bool = False  # a recording ended
+    last_error: str = ""
+
+    def summary(self) -> str:
+        state = "connected" if self.connected else ("finished" if self.finished else "waiting for camera")
+        text = (f"{state}; frames {self.frames} published {self.published} dropped {self.dropped} "
+                f"late {self.late} reconnects {self.reconnects}")
+        return text + (f"; last error: {self.last_error}" if self.last_error else "")
+
+
+def with_fps(spec: CameraSpec, fps: float) -> CameraSpec:
+    """The spec with `fps=` added when it has none and its scheme takes one."""
+    if fps <= 0 or "fps" in spec.query or spec.scheme not in FPS_SCHEMES:
+        return spec
+    return CameraSpec(spec.scheme, spec.target, {**spec.query, "fps": f"{fps:g}"}, spec.text)
+
+
+class CameraPump:
+    """Publishes the frames of one camera; `run(stop)` is the body of the node's thread.
+
+    Fatal errors (a bad spec, a missing library, an unsupported mode) end `run` with the
+    exception; a camera that is missing or stops delivering is reopened with back-off.
+    """
+
+    def __init__(
+        self, spec: str, camera_id: str, publish: Callable[[CameraFrame], None], *,
+        calibration_id: str = "", encoding: PixelEncoding | str = PixelEncoding.YUYV,
+        fps: float = 0.0, source: str = "", read_timeout_s: float = 1.0,
+    ) -> None:
+        self.spec = with_fps(parse_spec(spec), fps)
+        self.camera_id = camera_id
+        self.calibration_id = calibration_id
+        self.encoding = PixelEncoding(encoding)
+        self.fps = fps
+        self.publish = publish
+        self.source = source or f"camera_{camera_id}"
+        self.read_timeout_s = read_timeout_s
+        self.stats = PumpStats()
+        self.camera: Camera | None = None
+        self._gaps = SequenceGaps()
+        self._late: LateReads | None = None
+        self._decimator: Decimator | None = None
+        self.rate_warning = ""
+
+    # ---- one camera session ------------------------------------------------------------------
+    def open(self) -> Camera:
+        cam = open_camera(self.spec)
+        info = cam.info
+        for w in info.warnings:
+            log.warning("camera %s: %s", self.camera_id, w)
+        rate = self.fps or info.fps
+        self._late = LateReads(round(1e9 / rate) if rate else 0)
+        self._decimator = None
+        if self.fps and info.fps and info.fps > self.fps * 1.05:
+            self._decimator = Decimator(round(1e9 / self.fps))
+        self.rate_warning = ""
+        if self.fps and info.fps and info.fps < self.fps * 0.95:
+            self.rate_warning = f"camera gives {info.fps:g} fps, less than the {self.fps:g} asked"
+        self._gaps.reset()
+        self.camera = cam
+        self.stats.connected = True
+        return cam
+
+    def step(self, cam: Camera) -> CameraFrame | None:
+        """Read one frame and publish it (None when it was left out to hold the rate)."""
+        frame = cam.read(self.read_timeout_s)
+        arrival = time.monotonic_ns()
+        self.stats.frames += 1
+        gap = self._gaps.feed(frame.sequence)
+        self.stats.dropped += gap
+        if self._late is not None and self._late.feed(arrival, gap):
+            self.stats.late += 1
+        if self._decimator is not None and not self._decimator.keep(frame.stamp_ns):
+            self.stats.decimated += 1
+            return None
+        msg = self.message(frame)
+        self.publish(msg)
+        self.stats.published += 1
+        return msg
+
+    def message(self, frame: Frame) -> CameraFrame:
+        frame.data = convert(frame.data, frame.encoding, self.encoding)
+        frame.encoding = self.encoding
+        return to_message(frame, self.camera_id, self.calibration_id, self.source)
+
+    def close(self) -> None:
+        if self.camera is not None:
+            try:
+                self.camera.close()
+            finally:
+                self.camera = None
+                self.stats.connected = False
+
+    # ---- the thread --------------------------------------------------------------------------
+    def run(self, stop: threading.Event) -> None:
+        backoff = RETRY_MIN_S
+        try:
+            while not stop.is_set():
+                try:
+                    cam = self.camera or self.open()
+                    backoff = RETRY_MIN_S
+                    while not stop.is_set():
+                        self.step(cam)
+                except EndOfStream as exc:
+                    self.stats.finished = True
+                    self.stats.last_error = str(exc)
+                    return
+                except (CameraNotFound, CameraDisconnected) as exc:
+                    self._lost(exc)
+                    if stop.wait(backoff):
+                        return
+                    backoff = min(RETRY_MAX_S, backoff * 2)
+                    self.stats.reconnects += 1
+        finally:
+            self.close()
+
+    def _lost(self, exc: CameraError) -> None:
+        if str(exc) != self.stats.last_error:
+            log.warning("camera %s: %s; retrying", self.camera_id, exc)
+        self.stats.last_error = str(exc)
+        self.close()
