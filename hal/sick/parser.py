@@ -198,6 +198,12 @@ class StreamParser:
                 best = p
         return best
 
+    def clear(self) -> None:
+        """Forget buffered bytes without counting them (the port was flushed or reopened)."""
+        self._buf.clear()
+        self._rejected.clear()
+        self._skipping = False
+
     def expire(self) -> None:
         """The line went quiet mid-frame: drop what is buffered as a truncated telegram."""
         if self._buf:

@@ -1,0 +1,228 @@
+"""The emulator's line: receives requests, paces replies and the scan stream at the modelled
+baud rate, and scrambles both directions when host and device speeds differ.
+
+Line model (telegram listing 4.1, 4.3, 10.9, 10.10):
+- a byte takes 10 bits; output is released no faster than bytes * 10 / baud seconds;
+- when the host's port speed differs from the device's, each side receives garbage;
+- a gap of more than 6 ms inside a received telegram makes the device drop it (4.3);
+- a request interrupts whatever the device is sending (4.3);
+- the mirror turns every 13.32 ms whether or not a scan is sent; the scan counter counts every
+  rotation. At 500 kBd every scan is sent; at slower rates the device sends one scan and then
+  drops the number Table 10-17 gives for the S14 (44 at 9600, 22 at 19200, 11 at 38400).
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hal.sick.emulator.device import LmsDevice, Reaction
+from hal.sick.emulator.faults import Faults, apply
+from hal.sick.emulator.pty_link import PtyLink
+from hal.sick.emulator.scene import RoadScene, ScanSource
+from hal.sick.parser import BadFrame, StreamParser
+from hal.sick.telegram import Telegram
+from hal.sick.timing import HOST_GAP_MAX_S, SCAN_PERIOD_S, byte_time, scan_stride
+
+
+@dataclass
+class EmulatorStats:
+    requests: int = 0
+    bad_frames: int = 0
+    scans_sent: int = 0
+    aborted: int = 0  # transmissions cut short by a request
+    overrun_bytes: int = 0  # bytes the host did not read fast enough
+    garbled_rx: int = 0  # bytes received at the wrong speed
+    crc_faults: int = 0
+    truncate_faults: int = 0
+    garbage_faults: int = 0
+    drop_faults: int = 0
+    last_byte_ns: dict[int, int] = field(default_factory=dict)  # scan index -> monotonic ns
+
+
+@dataclass
+class _Out:
+    not_before: float
+    data: bytes
+    reaction: Reaction | None = None  # applied once this (its last send) is on the line
+    scan: int | None = None
+
+
+class Emulator:
+    """Run with `start()`/`stop()` (a thread) or `run(stop_event)` (blocking)."""
+
+    def __init__(self, link: str | os.PathLike[str], *, device: LmsDevice | None = None,
+                 source: ScanSource | None = None, faults: Faults | None = None,
+                 seed: int = 0, record_last_bytes: bool = False) -> None:
+        self.link_path = link
+        self.device = device or LmsDevice()
+        self.source: ScanSource = source or RoadScene()
+        self.faults = faults or Faults()
+        self.rng = np.random.default_rng(seed)
+        self.stats = EmulatorStats()
+        self.record_last_bytes = record_last_bytes
+        self.link: PtyLink | None = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()  # guards device state read by tests
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def start(self) -> Emulator:
+        self.link = PtyLink(self.link_path)
+        self._thread = threading.Thread(target=self._loop, name="sick-emulator", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread:
+            self._thread.join(timeout=5)
+        if self.link:
+            self.link.close()
+
+    def run(self, stop: threading.Event) -> None:
+        self._stop = stop
+        self.link = PtyLink(self.link_path)
+        try:
+            self._loop()
+        finally:
+            self.link.close()
+
+    def __enter__(self) -> Emulator:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # -- the loop --------------------------------------------------------------------------
+    def _loop(self) -> None:
+        assert self.link is not None
+        link, dev = self.link, self.device
+        parser = StreamParser(replies=False, report_bad_frames=True)
+        queue: deque[_Out] = deque()
+        cur: _Out | None = None
+        cur_start = cur_off = 0.0
+        line_free_at = 0.0  # ideal time the last byte of the previous output left
+        last_rx = 0.0
+        next_scan = time.monotonic() + SCAN_PERIOD_S
+        scan_index = 0
+        last_sent_scan = -(10**9)
+        stream_on = False
+        while not self._stop.is_set():
+            now = time.monotonic()
+            # -- receive
+            if cur is not None or queue:
+                timeout = 0.0005
+            else:
+                timeout = max(0.0, min(next_scan - now, 0.01))
+            ready, _, _ = select.select([link.master], [], [], timeout)
+            now = time.monotonic()
+            host_baud = link.host_baud()  # after the wait: the host may just have changed it
+            if ready:
+                try:
+                    data = os.read(link.master, 4096)
+                except BlockingIOError:
+                    data = b""
+                except OSError:
+                    data = b""
+                if data:
+                    if host_baud != dev.baud:
+                        self.stats.garbled_rx += len(data)
+                        data = self.rng.integers(0, 256, len(data), dtype=np.uint8).tobytes()
+                    if parser.pending and now - last_rx > HOST_GAP_MAX_S:
+                        parser.expire()
+                    last_rx = now
+                    for ev in parser.feed(data):
+                        if not isinstance(ev, Telegram | BadFrame):
+                            continue
+                        with self._lock:
+                            if isinstance(ev, BadFrame):
+                                self.stats.bad_frames += 1
+                                reaction = dev.on_bad_frame(ev.address)
+                            else:
+                                self.stats.requests += 1
+                                reaction = dev.on_request(ev)
+                        if ev.address not in (0, dev.address):
+                            continue
+                        # a request interrupts all transmission (4.3)
+                        if cur is not None:
+                            self.stats.aborted += 1
+                            cur = None
+                            line_free_at = now
+                        queue.clear()
+                        if reaction.stream is False:
+                            stream_on = False
+                        for i, send in enumerate(reaction.sends):
+                            last = i == len(reaction.sends) - 1
+                            queue.append(_Out(now + send.delay_s, send.data,
+                                              reaction if last else None))
+            # -- the mirror turns
+            while now >= next_scan:
+                scan_index += 1
+                tick = next_scan
+                next_scan += SCAN_PERIOD_S
+                stride = scan_stride(dev.baud)
+                # busy by the ideal schedule, so a late loop does not lose a scan
+                busy = cur is not None and (
+                    cur_start + len(cur.data) * byte_time(dev.baud) > tick)
+                if (stream_on and dev.streaming and not busy and not queue
+                        and scan_index - last_sent_scan >= stride):
+                    last_sent_scan = scan_index
+                    queue.append(self._scan_out(tick, scan_index & 0xFF))
+            # -- transmit
+            if cur is None and queue and queue[0].not_before <= now:
+                cur = queue.popleft()
+                cur_start = max(cur.not_before, line_free_at)
+                cur_off = 0
+            if cur is not None:
+                byte_s = byte_time(dev.baud)
+                due = min(len(cur.data), int((now - cur_start) / byte_s))
+                if due > cur_off:
+                    chunk = cur.data[int(cur_off):due]
+                    if host_baud != dev.baud:
+                        chunk = self.rng.integers(0, 256, len(chunk), dtype=np.uint8).tobytes()
+                    self._write(chunk)
+                    cur_off = due
+                if cur_off >= len(cur.data):
+                    line_free_at = cur_start + len(cur.data) * byte_s
+                    if cur.scan is not None and self.record_last_bytes:
+                        self.stats.last_byte_ns[cur.scan] = time.monotonic_ns()
+                    if cur.reaction is not None:
+                        if cur.reaction.new_baud:
+                            dev.baud = cur.reaction.new_baud
+                        if cur.reaction.stream:
+                            stream_on = True
+                            next_scan = time.monotonic() + SCAN_PERIOD_S
+                    cur = None
+
+    def _scan_out(self, tick: float, index: int) -> _Out:
+        ranges, refl = self.source(index)
+        with self._lock:
+            frame = self.device.scan_telegram(index, ranges, refl)
+        data, damage = apply(self.faults, frame, self.rng)
+        s = self.stats
+        s.scans_sent += 0 if damage.dropped else 1
+        s.crc_faults += damage.crc
+        s.truncate_faults += damage.truncated
+        s.garbage_faults += damage.garbage > 0
+        s.drop_faults += damage.dropped
+        return _Out(tick, data, scan=index)
+
+    def _write(self, chunk: bytes) -> None:
+        assert self.link is not None
+        view = memoryview(chunk)
+        while view:
+            try:
+                n = os.write(self.link.master, view)
+            except BlockingIOError:
+                self.stats.overrun_bytes += len(view)  # the host is not reading: bytes lost
+                return
+            except OSError:
+                return
+            view = view[n:]
