@@ -29,7 +29,7 @@ class RansacParams:
     dist_min: float = 5.0  # m ahead
     dist_max: float = 40.0  # m ahead
     top_k: int = 3
-    distinct: float = 0.1  # m^2; returned fits differ from each other by more (A1 over dist_min..dist_max)
+    distinct: float = 1.0  # m^2; returned fits differ from each other by more (A1 over dist_min..dist_max)
     refine: bool = True  # refit each returned fit to its inliers (least squares, A2)
 
     def __post_init__(self) -> None:
