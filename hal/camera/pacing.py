@@ -95,8 +95,8 @@ class SequenceGaps:
 class LateReads:
     """Counts reads that came more than half a period after their slot on an absolute grid.
 
-    Frames the device dropped (`skipped`) move the slot on without counting as late. After a
-    stall longer than a period the grid restarts at the late frame, so one stall counts once.
+    Frames the device dropped (`skipped`) move the slot on without counting as late. A late
+    frame restarts the grid at itself, so one stall (or a shift of phase) counts once.
     """
 
     def __init__(self, period_ns: int) -> None:
@@ -112,9 +112,7 @@ class LateReads:
             return False
         due = self.next_ns + skipped * self.period_ns
         is_late = arrival_ns - due > self.period_ns // 2
-        self.next_ns = due + self.period_ns
-        if arrival_ns >= self.next_ns:
-            self.next_ns = arrival_ns + self.period_ns
+        self.next_ns = (arrival_ns if is_late else due) + self.period_ns
         self.late += is_late
         return is_late
 

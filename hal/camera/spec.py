@@ -37,7 +37,7 @@ class CameraSpec:
         unknown = sorted(set(self.query) - set(params))
         if unknown:
             known = ", ".join(sorted(params)) or "none"
-            raise self.error(f"{unknown[0]}=", f"unknown parameter for {self.scheme}: (takes {known})")
+            raise self.error(f"{unknown[0]}=", f"unknown parameter for {self.scheme} (takes {known})")
         out: dict[str, Any] = {}
         for name, p in params.items():
             raw = self.query.get(name)
