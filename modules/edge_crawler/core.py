@@ -1,0 +1,178 @@
+"""The Edge Crawler's pure core (thesis section 7): BGR image + calibration + context -> lines.
+
+Pipeline (figure 10): preprocessing (7.1) -> curve extraction on the blue and red planes ->
+simple filtering (7.2.1) -> curve breakup (7.2.2) -> curve fit filtering in local coordinates
+(7.2.3) -> expectation filtering with A1 (7.2.4) -> confidence and valid length (7.3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Literal
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, Field
+
+from modules.detect_common.context import is_straight, predicted_fits
+from modules.detect_common.frame import plane
+from modules.detect_common.ground import GroundTable, TableCache, in_range
+from modules.detect_common.result import Detection, Rejected
+from modules.edge_crawler.breakup import break_up, thin_centreline
+from modules.edge_crawler.curves import Curve, extract_curves
+from modules.lanegeom import CameraCalibration, Fit, polyfit_xy
+from modules.lanegeom.difference import fit_difference
+from topics.messages.lines import LineKind, RoadContext
+
+Plane = Literal["blue", "green", "red", "gray"]
+
+
+class EdgeCrawlerParams(BaseModel):
+    """Every knob of section 7; defaults are the NQE setup where the thesis gives one."""
+
+    model_config = {"extra": "forbid"}
+    name: str = Field("edge_crawler", description="detector name (LineFit.source)")
+    # 7.1 preprocessing
+    downsample: int = Field(4, ge=1, le=16, description="image size divisor: 2 (640x480 -> 320x240) or 4 (-> 160x120)")
+    equalize: bool = Field(False, description="histogram equalisation; off at the NQE (high contrast)")
+    blur: int = Field(3, ge=0, le=15, description="Gaussian low-pass kernel, px (0 = none; odd)")
+    planes: list[Plane] = Field(["blue", "red"], description="colour planes: blue for edges, red for yellow paint")
+    canny_low: float = Field(40.0, ge=0, description="Canny hysteresis low threshold")
+    canny_high: float = Field(100.0, ge=0, description="Canny hysteresis high threshold")
+    strength_norm: float = Field(400.0, gt=0, description="Sobel |gx|+|gy| that counts as strength 1")
+    # 7.2.1 simple filtering
+    min_length_px: int = Field(8, ge=2, description="minimum curve length, working-image pixels")
+    min_strength: float = Field(0.1, ge=0, le=1, description="minimum mean edge strength 0..1")
+    # 7.2.2 breakup
+    thin_closed_px: float = Field(4.0, ge=0, description="px: a closed curve this thin is taken as its centre line (paint dashes)")
+    breakup_mse: float = Field(0.5, ge=0, description="px^2: 2nd-order image fit mse that accepts a curve")
+    breakup_chord: float = Field(1.5, ge=0, description="px: max distance from the endpoint chord that accepts it")
+    # 7.2.3 curve fit filtering
+    near: float = Field(0.0, ge=0, description="m: ground points nearer than this are dropped")
+    far: float = Field(50.0, gt=0, description="m: ground points farther than this are dropped")
+    half_width: float = Field(15.0, gt=0, description="m: ground points farther to the side are dropped")
+    short_length: float = Field(6.0, ge=0, description="m: curves shorter than this get 1st-order fits")
+    fit_mse: float = Field(0.02, gt=0, description="m^2: local fit mse cutoff")
+    # 7.2.4 expectation filtering
+    expect_distance: float = Field(25.0, gt=0, description="m: A1 is taken out to this distance")
+    expect_cutoff: float = Field(1.5, gt=0, description="m^2: A1 cutoff to the nearest predicted line (set high)")
+    # 7.3 confidence
+    w_strength: float = Field(0.2, ge=0, description="weight of the mean edge strength")
+    w_length: float = Field(0.8, ge=0, description="weight of the length score")
+    length_norm: float = Field(15.0, gt=0, description="m of road a curve spans for a full length score")
+    w_near: float = Field(0.5, ge=0, description="weight of the nearness penalty")
+    near_free: float = Field(8.0, ge=0, description="m: curves starting nearer get no penalty")
+    near_norm: float = Field(20.0, gt=0, description="m beyond near_free for the full penalty")
+    dedupe: float = Field(0.01, ge=0, description="m^2: fits this close (A1) to a better one are dropped; 0 = keep all")
+
+
+class EdgeCrawler:
+    """Stateless apart from its parameters; call `detect` once per frame."""
+
+    def __init__(self, params: EdgeCrawlerParams | None = None) -> None:
+        self.p = params or EdgeCrawlerParams()
+        self.tables = TableCache()
+
+    def preprocess(self, bgr: np.ndarray) -> dict[str, np.ndarray]:
+        """7.1: downsample, optional equalisation, low-pass; one image per plane."""
+        h, w = bgr.shape[:2]
+        size = (max(8, w // self.p.downsample), max(8, h // self.p.downsample))
+        small = cv2.resize(bgr, size, interpolation=cv2.INTER_AREA)
+        out = {}
+        for name in self.p.planes:
+            img = plane(small, name)
+            if self.p.equalize:
+                img = cv2.equalizeHist(img)
+            if self.p.blur >= 3:
+                k = self.p.blur | 1
+                img = cv2.GaussianBlur(img, (k, k), 0)
+            out[name] = img
+        return out
+
+    def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
+        p = self.p
+        planes = self.preprocess(bgr)
+        work = next(iter(planes.values()))
+        table = self.tables.get(cal, work.shape[1], work.shape[0])
+        view = table.view
+        det = Detection()
+        curves: list[Curve] = []
+        for name, img in planes.items():
+            curves += extract_curves(img, name, p.canny_low, p.canny_high, p.strength_norm)
+        predicted = predicted_fits(ctx)
+        straight = is_straight(ctx)
+        fits: list[Fit] = []
+        for cv in curves:
+            full = view.to_full(cv.pixels)
+            det.curves.append(full)
+            # 7.2.1: closed curves are kept whatever their length or strength (curbs).
+            if not cv.closed and (len(cv.pixels) < p.min_length_px or cv.strength < p.min_strength):
+                det.rejected.append(Rejected("simple", full))
+                continue
+            # Curves with no ground in range (sky, far hills) skip the costly breakup.
+            if in_range(table.lookup(cv.pixels), p.near, p.far, p.half_width).sum() < 3:
+                det.rejected.append(Rejected("range", full))
+                continue
+            pix = cv.pixels
+            if cv.closed and p.thin_closed_px > 0:
+                centre = thin_centreline(pix, p.thin_closed_px)
+                pix = pix if centre is None else centre
+            kept, dropped = break_up(pix, p.breakup_mse, p.breakup_chord, p.min_length_px)
+            det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
+            for seg in kept:
+                fit = self._fit_segment(seg, table, cv, straight, det)
+                if fit is None:
+                    continue
+                if predicted and self._expectation_error(fit, predicted) > p.expect_cutoff:
+                    det.rejected.append(Rejected("expectation", view.to_full(seg), fit))
+                    continue
+                fits.append(fit)
+        det.fits = self._dedupe(fits)
+        return det
+
+    def _fit_segment(self, seg: np.ndarray, table: GroundTable, cv: Curve, straight: bool,
+                     det: Detection) -> Fit | None:
+        """7.2.3 and 7.3: local fit, mse cutoff, confidence, valid length."""
+        p = self.p
+        full = table.view.to_full(seg)
+        xy = table.lookup(seg)
+        ok = in_range(xy, p.near, p.far, p.half_width)
+        if ok.sum() < 3 or np.unique(np.round(xy[ok, 1], 2)).size < 3:
+            det.rejected.append(Rejected("range", full))
+            return None
+        pts = xy[ok]
+        ends = pts[[0, -1]]
+        length = float(np.hypot(*(ends[1] - ends[0])))
+        order = 1 if straight or length < p.short_length else 2
+        coeffs = polyfit_xy(pts[:, 0], pts[:, 1], order)
+        resid = pts[:, 0] - ((coeffs[0] * pts[:, 1] + coeffs[1]) * pts[:, 1] + coeffs[2])
+        start = float(pts[:, 1].min())
+        # 7.3: the valid length is the distance to the farther endpoint (the farthest point
+        # of a closed curve, whose endpoints coincide).
+        valid = float(pts[:, 1].max()) if cv.closed else float(ends[:, 1].max())
+        span = float(np.ptp(pts[:, 1]))
+        conf = (p.w_strength * cv.strength + p.w_length * min(1.0, span / p.length_norm)
+                - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
+        fit = Fit(a=float(coeffs[0]), b=float(coeffs[1]), c=float(coeffs[2]), valid_length=valid, start=start,
+                  strength=float(np.clip(conf, 0.0, 1.0)), sources=frozenset({p.name}), kind=LineKind.EDGE)
+        if float(np.mean(resid**2)) > p.fit_mse:
+            det.rejected.append(Rejected("fit_mse", full, fit))
+            return None
+        return fit
+
+    def _expectation_error(self, fit: Fit, predicted: list[Fit]) -> float:
+        """7.2.4: the smallest A1 difference to a predicted line, out to `expect_distance`."""
+        y0 = min(fit.start, self.p.expect_distance - 1.0)
+        return min(float(fit_difference(fit.coeffs, q.coeffs, y0, self.p.expect_distance)) for q in predicted)
+
+    def _dedupe(self, fits: list[Fit]) -> list[Fit]:
+        """Drop a fit nearly identical to a more confident one (the blue and red planes often
+        trace the same edge); both would reach the Road Tracker, which merges them anyway."""
+        if self.p.dedupe <= 0:
+            return fits
+        kept: list[Fit] = []
+        for f in sorted(fits, key=lambda f: -f.strength):
+            y0, y1 = f.start, max(f.valid_length, f.start + 1.0)
+            if all(float(fit_difference(f.coeffs, k.coeffs, y0, y1)) > self.p.dedupe for k in kept):
+                kept.append(f)
+        return [replace(f) for f in kept]
