@@ -1,0 +1,79 @@
+"""`dexlaunch up MANIFEST`: start and supervise the modules of this computer (thesis 5.1)."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = """\
+Start the modules of one computer of MANIFEST, each as its own OS process, and supervise them:
+restart by policy, kill and restart a module whose heartbeat stops (watchdog), shut down in
+order on Ctrl-C or SIGTERM (SIGTERM, grace period, SIGKILL). Modules die with the launcher even
+when it is SIGKILLed. The launcher holds this computer's router-mode Zenoh session on the
+manifest's listen endpoints.
+
+The computer is the one whose hostnames match this machine, or --computer NAME; `--computer
+all` runs every module of the manifest here. A live table is shown on a terminal; otherwise one
+line per event and every module output line. Module output is also kept in LOG_DIR/NAME.log.
+
+Exit code: 0 when no module failed, 1 when one crashed, was killed by its watchdog or given up
+on, 2 for a bad manifest (nothing is started then).
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("up", help="start and supervise the modules of this computer",
+                       description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("manifest", help="the session's YAML manifest")
+    p.add_argument("--computer", metavar="NAME|all",
+                   help="which computer this is (default: by hostname)")
+    p.add_argument("--only", metavar="M,...", help="start only these modules")
+    p.add_argument("--duration", type=float, metavar="S", help="run S seconds, then shut down")
+    p.add_argument("--listen", action="append", metavar="ENDPOINT",
+                   help="override the router's listen endpoints (e.g. for --computer all)")
+    p.add_argument("--log-dir", metavar="DIR",
+                   help="module output files (default: $TMPDIR/dexlaunch/SESSION)")
+    p.add_argument("--plain", action="store_true", help="plain lines even on a terminal")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import asyncio
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from dexlaunch.errors import report_manifest_error
+    from dexlaunch.manifest import ManifestError, load_manifest
+    from dexlaunch.manifest.model import check_endpoint
+    from dexlaunch.placement import PlacementError, placement
+    from dexlaunch.supervisor import Launcher
+    from dexlaunch.supervisor.report import PlainReport, TableReport
+
+    try:
+        man = load_manifest(args.manifest)
+    except ManifestError as exc:
+        return report_manifest_error(exc, args.manifest)
+    try:
+        for ep in args.listen or []:
+            check_endpoint(ep, allow_any_port=False)
+        only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+        place = placement(man, args.computer, only, args.listen)
+    except (PlacementError, ValueError) as exc:
+        print(f"error: {args.manifest}: {exc}", file=sys.stderr)
+        return 2
+    log_dir = Path(args.log_dir or Path(tempfile.gettempdir()) / "dexlaunch" / man.session)
+    names = ", ".join(c.name for c in place.computers)
+    if sys.stdout.isatty() and not args.plain:
+        report: PlainReport | TableReport = TableReport(
+            f"dexlaunch up {args.manifest}: session {man.session}, computer {names}; "
+            f"logs in {log_dir}; Ctrl-C to stop")
+    else:
+        report = PlainReport()
+        report.event(None, f"session {man.session}, computer {names}: "
+                     f"{len(place.modules)} modules; logs in {log_dir}")
+    launcher = Launcher(place, log_dir=log_dir, emit=report.event, echo=report.echo,
+                        display=report.run if isinstance(report, TableReport) else None)
+    code = asyncio.run(launcher.run(args.duration))
+    if isinstance(report, TableReport):
+        print("\n".join(report.events))
+    return code

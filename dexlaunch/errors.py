@@ -1,0 +1,17 @@
+"""Printing user errors without tracebacks (docs/conventions.md "Command line")."""
+
+from __future__ import annotations
+
+import sys
+
+from dexlaunch.manifest.yamlloc import ManifestError
+
+
+def report_manifest_error(exc: ManifestError, path: str, tail: str = "nothing started") -> int:
+    probs = sorted(exc.problems, key=lambda p: (p.loc.file, p.loc.line) if p.loc else ("", 0))
+    for p in probs:
+        print(f"error: {p}", file=sys.stderr)
+    plural = "s" if len(probs) != 1 else ""
+    print(f"{path}: {len(probs)} problem{plural}; {tail}",
+          file=sys.stderr)
+    return 2

@@ -1,0 +1,240 @@
+"""The launcher of one computer: a router-mode Zenoh session that outlives its modules.
+
+Thesis 5.1 (DEXLAUNCH) and DESIGN.md "Bus semantics": the launcher holds a router session on the
+computer's known `listen` endpoints and dials the other computers' launchers; its modules are
+peers that connect to it. It watches their statuses (heartbeats) and liveliness tokens, runs
+one `Slot` per module, publishes the status of modules it gave up on (state=failed) so
+`dexlaunch ps` shows them, yields a slot to `dexlaunch attach`, and shuts down in order:
+SIGTERM to every module, a grace period, then SIGKILL.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import socket
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+from dexlaunch.manifest.model import Computer, Manifest, ModuleSpec
+from dexlaunch.supervisor.slot import Slot
+from topics.bus import Bus, BusConfig
+from topics.bus.subscriber import declare_decoding
+from topics.messages import LaunchCommand, LaunchControl, ModuleState, ModuleStatus
+from topics.runtime import ALIVE_PREFIX, alive_key
+
+LAUNCHER_PREFIX = "dex/launcher"
+ATTACH_PREFIX = "dex/attach"
+WATCHDOG_TICK_S = 0.2
+PUBLISH_PERIOD_S = 1.0
+
+
+def launcher_key(computer: str) -> str:
+    return f"{LAUNCHER_PREFIX}/{computer}"
+
+
+def attach_key(computer: str, module: str) -> str:
+    return f"{ATTACH_PREFIX}/{computer}/{module}"
+
+
+def local_endpoint(ep: str) -> str:
+    """Where a module on this host dials a listen endpoint (0.0.0.0 is not dialable)."""
+    return ep.replace("/0.0.0.0:", "/127.0.0.1:").replace("/[::]:", "/[::1]:")
+
+
+@dataclass
+class Placement:
+    """What one `dexlaunch up` runs: the computers it stands for and their modules."""
+
+    manifest: Manifest
+    computers: list[Computer]
+    modules: list[ModuleSpec]
+    listen: list[str] = field(default_factory=list)
+    connect: list[str] = field(default_factory=list)
+
+
+class Launcher:
+    def __init__(self, place: Placement, *, log_dir: Path, emit: Callable[[Slot | None, str], None],
+                 echo: Callable[[Slot, str], None] | None = None,
+                 display: Callable[[dict[str, Slot]], Awaitable[None]] | None = None) -> None:
+        self.place = place
+        self.emit = emit
+        self.log_dir = log_dir
+        self.slots: dict[str, Slot] = {}
+        self.alive: set[str] = set()
+        self._logs: list[IO[str]] = []
+        self._stop = asyncio.Event()
+        self._forced = False
+        self._echo = echo
+        self._display = display
+        self.started_at = time.monotonic()
+        self.bus: Bus | None = None
+
+    # ---- set-up ------------------------------------------------------------------------------
+    def _router_config(self) -> BusConfig:
+        man = self.place.manifest
+        shm = all(c.shm for c in self.place.computers)
+        return BusConfig(mode="router", listen=self.place.listen, connect=self.place.connect,
+                         multicast=man.multicast, shm=shm)
+
+    def _module_bus(self, spec: ModuleSpec) -> BusConfig:
+        comp = self.place.manifest.computer(spec.computer)
+        return BusConfig(mode="peer", listen=["tcp/127.0.0.1:0"],
+                         connect=[local_endpoint(ep) for ep in self.place.listen],
+                         multicast=self.place.manifest.multicast, shm=comp.shm)
+
+    def _make_slots(self) -> None:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        for spec in self.place.modules:
+            log = open(self.log_dir / f"{spec.name}.log", "a")  # noqa: SIM115 - closed in run()
+            self._logs.append(log)
+            self.slots[spec.name] = Slot(spec, self._module_bus(spec), log, self._slot_emit,
+                                         self._echo)
+
+    def _slot_emit(self, slot: Slot, text: str) -> None:
+        self.emit(slot, text)
+
+    def _declare(self, bus: Bus, loop: asyncio.AbstractEventLoop) -> None:
+        def on_status(_key: str, st: ModuleStatus) -> None:
+            loop.call_soon_threadsafe(self._on_status, st)
+
+        def on_control(_key: str, msg: LaunchControl) -> None:
+            loop.call_soon_threadsafe(self._on_control, msg)
+
+        def on_alive(sample: Any) -> None:
+            loop.call_soon_threadsafe(self._on_alive, str(sample.key_expr), str(sample.kind))
+
+        bus._owned.append(declare_decoding(bus.session, "dex/status/*", ModuleStatus, on_status))
+        bus._owned.append(declare_decoding(bus.session, "dex/control/launch", LaunchControl,
+                                           on_control))
+        live = bus.session.liveliness()
+        bus._owned.append(live.declare_subscriber(f"{ALIVE_PREFIX}/**", on_alive, history=True))
+        bus._owned.append(live.declare_subscriber(f"{ATTACH_PREFIX}/**", on_alive, history=True))
+        for comp in self.place.computers:
+            bus.token(launcher_key(comp.name))
+
+    # ---- events from the bus (on the loop) ----------------------------------------------------
+    def _on_status(self, st: ModuleStatus) -> None:
+        slot = self.slots.get(st.module)
+        if slot is not None and st.computer == slot.spec.computer:
+            slot.on_status(st)
+
+    def _on_control(self, msg: LaunchControl) -> None:
+        slot = self.slots.get(msg.module)
+        if slot is None:
+            return
+        if msg.command == LaunchCommand.ATTACH:
+            slot.attach(msg.holder or "attach")
+        else:
+            slot.release(msg.holder)
+
+    def _on_alive(self, key: str, kind: str) -> None:
+        if "DELETE" in kind:
+            self.alive.discard(key)
+        else:
+            self.alive.add(key)
+        if key.startswith(ATTACH_PREFIX + "/"):
+            _computer, _sep, module = key[len(ATTACH_PREFIX) + 1:].partition("/")
+            slot = self.slots.get(module)
+            if slot is not None and _computer == slot.spec.computer:
+                if "DELETE" in kind:
+                    slot.release("")
+                else:
+                    slot.attach(f"token {key}")
+        elif slot := self._slot_of_alive(key):
+            slot.wake.set()  # a token went: a slot waiting to take over may start
+
+    def _slot_of_alive(self, key: str) -> Slot | None:
+        for slot in self.slots.values():
+            if alive_key(slot.spec.computer, slot.spec.name) == key:
+                return slot
+        return None
+
+    # ---- periodic work -----------------------------------------------------------------------
+    async def _watchdog(self) -> None:
+        while True:
+            now = time.monotonic()
+            for slot in self.slots.values():
+                slot.check_watchdog(now)
+            await asyncio.sleep(WATCHDOG_TICK_S)
+
+    async def _publish_states(self, bus: Bus) -> None:
+        """Statuses of modules with no live process of ours, so `ps` shows failed ones."""
+        pubs: dict[str, Any] = {}
+        host = socket.gethostname()
+        while True:
+            for name, slot in self.slots.items():
+                state = {"failed": ModuleState.FAILED, "exited": ModuleState.STOPPED,
+                         "backoff": ModuleState.STARTING}.get(slot.state)
+                if state is None:
+                    continue
+                if name not in pubs:
+                    pubs[name] = bus.publisher(f"dex/status/{name}", ModuleStatus)
+                pubs[name].put(ModuleStatus(
+                    stamp=time.time_ns(), source=f"launcher@{host}", module=name,
+                    computer=slot.spec.computer, pid=0, state=state,
+                    restarts=slot.tracker.total, message=slot.message))
+            await asyncio.sleep(PUBLISH_PERIOD_S)
+
+    # ---- running -----------------------------------------------------------------------------
+    def request_stop(self) -> None:
+        if self._stop.is_set():
+            self._forced = True
+            for slot in self.slots.values():
+                slot.kill()
+        self._stop.set()
+
+    async def run(self, duration: float | None = None) -> int:
+        """Run until stopped (signal, duration); 1 if any module failed, else 0."""
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, self.request_stop)
+        self._make_slots()
+        self.bus = Bus(self._router_config())
+        self._declare(self.bus, loop)
+        self.emit(None, f"router on {', '.join(self.place.listen)}"
+                  + (f", dialing {', '.join(self.place.connect)}" if self.place.connect else ""))
+        tasks = [asyncio.ensure_future(s.run(self._gone_fn(s))) for s in self.slots.values()]
+        helpers = [asyncio.ensure_future(self._watchdog()),
+                   asyncio.ensure_future(self._publish_states(self.bus))]
+        if self._display is not None:
+            helpers.append(asyncio.ensure_future(self._display(self.slots)))
+        try:
+            await asyncio.wait_for(self._stop.wait(), duration)
+        except TimeoutError:
+            self.emit(None, f"duration {duration:g} s reached")
+        await self.shutdown(tasks)
+        for h in helpers:
+            h.cancel()
+        await asyncio.gather(*helpers, return_exceptions=True)
+        self.bus.close()
+        for f in self._logs:
+            f.close()
+        failed = [s.spec.name for s in self.slots.values() if s.ever_failed]
+        self.emit(None, "stopped; " + (f"failed: {', '.join(failed)}" if failed else "no failures"))
+        return 1 if failed else 0
+
+    def _gone_fn(self, slot: Slot) -> Callable[[], bool]:
+        key = alive_key(slot.spec.computer, slot.spec.name)
+        return lambda: key not in self.alive
+
+    async def shutdown(self, tasks: list[asyncio.Task[Any]]) -> None:
+        grace = self.place.manifest.grace_s
+        self.emit(None, f"stopping {len(self.slots)} modules (SIGTERM, {grace:g} s grace, SIGKILL)")
+        for slot in reversed(list(self.slots.values())):
+            slot.stopping = True
+            slot.terminate()
+            slot.wake.set()
+        await asyncio.gather(*(s.stop_process(grace) for s in self.slots.values()))
+        await asyncio.wait(tasks, timeout=grace + 2.0)
+        for t in tasks:
+            t.cancel()
+
+
+def this_host() -> set[str]:
+    names = {socket.gethostname(), socket.getfqdn(), os.uname().nodename}
+    return {n for n in names if n} | {n.split(".")[0] for n in names if n}

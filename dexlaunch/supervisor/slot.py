@@ -1,0 +1,190 @@
+"""One module's slot on a launcher: start, watch, restart by policy, yield to `attach`.
+
+Thesis 5.1 (DEXLAUNCH launches the correct software on each computer). The slot owns at most one
+process at a time. It watches the process's exit and its heartbeat (the module's 1 Hz status,
+which comes from its event loop, so a hung loop stops it): no heartbeat for `watchdog_s`
+(or none at all within `startup_s`) and the process is SIGKILLed and handled like a crash.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import signal
+import time
+from collections.abc import Callable
+from typing import IO
+
+from dexlaunch.manifest.model import ModuleSpec
+from dexlaunch.supervisor.child import describe_exit, signal_group, spawn
+from dexlaunch.supervisor.policy import RestartTracker
+from topics.bus import BusConfig
+from topics.messages import ModuleStatus
+
+Emit = Callable[["Slot", str], None]
+HANDBACK_S = 10.0  # longest wait for an attached copy's token to go before starting ours
+
+
+class Slot:
+    def __init__(self, spec: ModuleSpec, bus: BusConfig, log: IO[str] | None, emit: Emit,
+                 echo: Callable[[Slot, str], None] | None) -> None:
+        self.spec = spec
+        self.bus = bus
+        self.log = log
+        self.emit = emit
+        self.echo = echo
+        self.tracker = RestartTracker(spec.restart)
+        self.state = "pending"  # starting running backoff attached exited failed stopped
+        self.proc: asyncio.subprocess.Process | None = None
+        self.started = 0.0
+        self.last_beat: float | None = None
+        self.beat = -1
+        self.status: ModuleStatus | None = None
+        self.message = ""
+        self.ever_failed = False
+        self.attached_by = ""  # holder of the slot while `dexlaunch attach` runs it
+        self.stopping = False
+        self.wake = asyncio.Event()
+        self._watchdog_fired = ""
+
+    # ---- called by the launcher --------------------------------------------------------------
+    @property
+    def pid(self) -> int:
+        return self.proc.pid if self.proc and self.proc.returncode is None else 0
+
+    def on_status(self, st: ModuleStatus) -> None:
+        if self.proc is None or st.pid != self.proc.pid or st.heartbeat == self.beat:
+            return
+        self.beat = st.heartbeat
+        self.last_beat = time.monotonic()
+        self.status = st
+        if self.state == "starting":
+            self.state = "running"
+            self.emit(self, f"running (pid {st.pid})")
+
+    def check_watchdog(self, now: float) -> None:
+        if self.proc is None or self.proc.returncode is not None or self._watchdog_fired:
+            return
+        if self.last_beat is None:
+            if now - self.started > self.spec.startup_s:
+                self._fire(f"no heartbeat within startup_s={self.spec.startup_s:g} s")
+        elif self.spec.watchdog_s and now - self.last_beat > self.spec.watchdog_s:
+            self._fire(f"watchdog: no heartbeat for {now - self.last_beat:.1f} s "
+                       f"(watchdog_s={self.spec.watchdog_s:g})")
+
+    def _fire(self, why: str) -> None:
+        self._watchdog_fired = why
+        assert self.proc is not None
+        signal_group(self.proc.pid, signal.SIGKILL)
+
+    def attach(self, holder: str) -> None:
+        if self.attached_by != holder:
+            self.attached_by = holder
+            self.emit(self, f"attach requested by {holder}: stopping own copy")
+            self.wake.set()
+
+    def release(self, holder: str) -> None:
+        if self.attached_by and (not holder or holder == self.attached_by):
+            self.attached_by = ""
+            self.emit(self, f"released by {holder or 'holder gone'}")
+            self.wake.set()
+
+    def terminate(self) -> None:
+        if self.proc and self.proc.returncode is None:
+            signal_group(self.proc.pid, signal.SIGTERM)
+
+    def kill(self) -> None:
+        if self.proc and self.proc.returncode is None:
+            signal_group(self.proc.pid, signal.SIGKILL)
+
+    # ---- the slot's own task -----------------------------------------------------------------
+    async def run(self, slot_gone: Callable[[], bool]) -> None:
+        """Until the launcher stops; `slot_gone()` says no token of this module is alive."""
+        yielded = 0.0
+        while not self.stopping:
+            if self.attached_by:
+                self.state = "attached"
+                await self._wait_wake()
+                yielded = time.monotonic()
+                continue
+            # After an attach, wait until that copy's token is gone: two never publish at once.
+            while yielded and not slot_gone() and time.monotonic() - yielded < HANDBACK_S:
+                await self._wait_wake(0.05)
+            yielded = 0.0
+            if self.stopping or self.attached_by:
+                continue
+            await self._start()
+            code, why = await self._wait_exit()
+            if self.stopping:
+                break
+            if self.attached_by and not self._watchdog_fired:
+                continue  # we stopped it to yield the slot
+            failed = bool(self._watchdog_fired) or code != 0
+            self.ever_failed |= failed
+            decision = self.tracker.on_exit(time.monotonic(), failed, why)
+            self.message = decision.reason
+            self.emit(self, decision.reason)
+            if not decision.restart:
+                self.state = "failed" if decision.failed else "exited"
+                while not self.stopping and not self.attached_by:
+                    await self._wait_wake()
+                continue
+            self.state = "backoff"
+            await self._wait_wake(decision.delay_s)
+        self.state = "stopped"
+
+    async def _start(self) -> None:
+        self.state = "starting"
+        self.last_beat = None
+        self.beat = -1
+        self._watchdog_fired = ""
+        self.started = time.monotonic()
+        self.proc = await spawn(self.spec, self.bus, self.tracker.total)
+        self.emit(self, f"started pid {self.proc.pid}")
+
+    async def _wait_exit(self) -> tuple[int, str]:
+        proc = self.proc
+        assert proc is not None
+        pump = asyncio.ensure_future(self._pump(proc))
+        ended = asyncio.ensure_future(proc.wait())
+        while not ended.done():
+            waker = asyncio.ensure_future(self.wake.wait())
+            await asyncio.wait({ended, waker}, return_when=asyncio.FIRST_COMPLETED)
+            waker.cancel()
+            self.wake.clear()
+            if self.attached_by and not ended.done():
+                await self.stop_process(5.0)
+        code = ended.result()
+        await asyncio.wait({pump}, timeout=1.0)
+        why = self._watchdog_fired or describe_exit(code)
+        return code, why
+
+    async def stop_process(self, grace_s: float) -> None:
+        """SIGTERM, a grace period, then SIGKILL."""
+        proc = self.proc
+        if proc is None or proc.returncode is not None:
+            return
+        self.terminate()
+        try:
+            await asyncio.wait_for(asyncio.shield(proc.wait()), grace_s)
+        except TimeoutError:
+            self.emit(self, f"did not stop within {grace_s:g} s: SIGKILL")
+            self.ever_failed = True
+            self.kill()
+            await proc.wait()
+
+    async def _pump(self, proc: asyncio.subprocess.Process) -> None:
+        assert proc.stdout is not None
+        async for raw in proc.stdout:
+            line = raw.decode(errors="replace").rstrip()
+            if self.log is not None:
+                self.log.write(line + "\n")
+                self.log.flush()
+            if self.echo is not None:
+                self.echo(self, line)
+
+    async def _wait_wake(self, timeout: float | None = None) -> None:
+        try:
+            await asyncio.wait_for(self.wake.wait(), timeout)
+        except TimeoutError:
+            pass
+        self.wake.clear()
