@@ -62,6 +62,7 @@ class StreamParser:
     stats: ParserStats = field(default_factory=ParserStats)
     _buf: bytearray = field(default_factory=bytearray)
     _skipping: bool = False
+    _suspect: int = 0  # leading bytes that lie inside a frame whose CRC failed
     _rejected: set[int] = field(default_factory=set)  # look-ahead offsets known to be invalid
     # Offset just past the last complete frame in the most recent feed, counted from the end
     # of that feed: lets the caller timestamp the last byte of each telegram.
@@ -101,11 +102,11 @@ class StreamParser:
             self.stats.resyncs += 1
             self._skipping = True
         self.stats.garbage_bytes += n
-        del self._buf[:n]
-        self._rejected = {p - n for p in self._rejected if p >= n}
+        self._consume(n)
 
     def _consume(self, n: int) -> None:
         del self._buf[:n]
+        self._suspect = max(0, self._suspect - n)
         self._rejected = {p - n for p in self._rejected if p >= n}
 
     def _complete_frame_after(self, start: int) -> int:
@@ -136,6 +137,12 @@ class StreamParser:
         buf = self._buf
         while buf:
             b0 = buf[0]
+            if b0 in (ACK, NAK) and self._suspect and len(buf) > 1 and buf[1] != STX:
+                # Resynchronising through a damaged frame's data: a handshake is believed
+                # only where a reply could follow it (STX next) or at the end of the bytes.
+                self._skip(1)
+                consumed += 1
+                continue
             if b0 in (ACK, NAK):
                 ack = b0 == ACK
                 if ack:
@@ -169,11 +176,15 @@ class StreamParser:
                 consumed += later
                 continue
             if not self._valid(0, total):
-                self.stats.crc_errors += 1
-                if self.report_bad_frames:
-                    events.append(BadFrame(buf[1]))
-                self._skip(1)
-                consumed += 1
+                if not self._suspect:  # a header inside a failed frame is not a frame
+                    self.stats.crc_errors += 1
+                    if self.report_bad_frames:
+                        events.append(BadFrame(buf[1]))
+                later = self._complete_frame_after(1)
+                n = later if later > 0 else 1
+                self._suspect = max(self._suspect, total)
+                self._skip(n)
+                consumed += n
                 continue
             body = bytes(buf[4:total - 2])
             if self.replies:
@@ -203,6 +214,7 @@ class StreamParser:
         self._buf.clear()
         self._rejected.clear()
         self._skipping = False
+        self._suspect = 0
 
     def expire(self) -> None:
         """The line went quiet mid-frame: drop what is buffered as a truncated telegram."""
