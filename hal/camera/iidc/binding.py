@@ -108,33 +108,34 @@ _LIB: ctypes.CDLL | None = None
 _LOCK = threading.Lock()
 
 
+def open_library(names: tuple[str, ...] = LIB_NAMES) -> ctypes.CDLL:
+    """The first of `names` that loads, with typed functions; MissingLibrary says what to do."""
+    lib, name = None, ""
+    for name in names:
+        try:
+            lib = ctypes.CDLL(name)
+            break
+        except OSError:
+            continue
+    if lib is None:
+        raise MissingLibrary(f"IIDC cameras need libdc1394, which is not installed; {INSTALL_HINT}")
+    for fname, (res, args) in _SIGNATURES.items():
+        try:
+            fn = getattr(lib, fname)
+        except AttributeError:
+            raise MissingLibrary(f"libdc1394 ({name}) has no {fname}: need version 2.2 or later; {INSTALL_HINT}") from None
+        fn.restype, fn.argtypes = res, args
+    return lib
+
+
 def load() -> ctypes.CDLL:
-    """libdc1394 with typed functions, or MissingLibrary saying how to install it."""
+    """The process's libdc1394, loaded once."""
     global _LIB
     with _LOCK:
-        if _LIB is not None:
-            return _LIB
-        names = list(LIB_NAMES)
-        found = ctypes.util.find_library("dc1394")
-        if found:
-            names.append(found)
-        lib = None
-        for name in names:
-            try:
-                lib = ctypes.CDLL(name)
-                break
-            except OSError:
-                continue
-        if lib is None:
-            raise MissingLibrary(f"IIDC cameras need libdc1394, which is not installed; {INSTALL_HINT}")
-        for fname, (res, args) in _SIGNATURES.items():
-            try:
-                fn = getattr(lib, fname)
-            except AttributeError:
-                raise MissingLibrary(f"libdc1394 ({name}) has no {fname}: need version 2.2 or later; {INSTALL_HINT}") from None
-            fn.restype, fn.argtypes = res, args
-        _LIB = lib
-        return lib
+        if _LIB is None:
+            found = ctypes.util.find_library("dc1394")
+            _LIB = open_library(LIB_NAMES + ((found,) if found else ()))
+        return _LIB
 
 
 def error_text(lib: ctypes.CDLL, err: int) -> str:
