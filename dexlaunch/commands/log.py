@@ -1,0 +1,131 @@
+"""`dexlaunch log start|stop|merge|info|recover`: batches of logs (thesis 5.1)."""
+
+from __future__ import annotations
+
+import argparse
+
+from logs.cliutil import add_bus_args
+
+DESCRIPTION = """\
+Batches, as DEXTER's centralized logging had them: `start` and `stop` drive every recorder on
+every computer at once over dex/control/log; each writes <out_dir>/<batch>/<computer>.mcap.
+
+  dexlaunch log start --batch curve_test     every recorder starts the batch
+  dexlaunch log stop                         every recorder finishes its file
+  dexlaunch log merge logs/curve_test -o curve_test.mcap
+  dexlaunch log info curve_test.mcap
+  dexlaunch log recover logs/curve_test/pc1.mcap   (after a recorder was killed)
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("log", help="start/stop batches, merge, info, recover",
+                       description=DESCRIPTION,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    cmds = p.add_subparsers(dest="log_command", metavar="ACTION")
+    p.set_defaults(func=lambda _a: (p.print_help(), 2)[1])
+
+    s = cmds.add_parser("start", help="start a batch on every recorder")
+    s.add_argument("--batch", default="", help="batch name (default: the UTC time)")
+    add_bus_args(s)
+    s.set_defaults(func=control)
+    s = cmds.add_parser("stop", help="stop every recorder")
+    add_bus_args(s)
+    s.set_defaults(func=control, batch="")
+
+    s = cmds.add_parser("merge", help="merge one batch into a single time-ordered file")
+    s.add_argument("batch_dir", metavar="BATCH_DIR", help="folder of the batch's .mcap files")
+    s.add_argument("-o", "--output", required=True, metavar="FILE", help="merged file to write")
+    s.add_argument("--compression", choices=["zstd", "lz4", "none"], default="zstd")
+    s.set_defaults(func=merge)
+
+    s = cmds.add_parser("info", help="topics, counts, rates, duration and time range")
+    s.add_argument("files", nargs="+", metavar="FILE")
+    s.set_defaults(func=info)
+
+    s = cmds.add_parser("recover", help="make a valid file from one a killed recorder left")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("-o", "--output", metavar="OUT",
+                   help="file to write (default: FILE with .recovered.mcap)")
+    s.set_defaults(func=recover)
+
+
+def control(args: argparse.Namespace) -> int:
+    import time
+
+    from logs.cliutil import bus_from_args
+    from logs.recorder import default_batch
+    from topics.messages import LogCommand, LogControl
+
+    start = args.log_command == "start"
+    batch = (args.batch or default_batch()) if start else ""
+    msg = LogControl(stamp=time.time_ns(), source="dexlaunch log",
+                     command=LogCommand.START if start else LogCommand.STOP, batch=batch)
+    with bus_from_args(args) as bus:
+        pub = bus.publisher("dex/control/log")
+        time.sleep(0.3)  # let the session find the recorders before the first put
+        for _ in range(5):  # recorders treat a repeat as a no-op, so repeat to reach them all
+            pub.put(msg)
+            time.sleep(0.1)
+    print(f"started batch {batch}" if start else "stopped recording")
+    return 0
+
+
+def merge(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from logs.cliutil import fail, warn
+    from logs.merge import batch_files, merge
+    from logs.reader import LogOpenError
+
+    d = Path(args.batch_dir)
+    if not d.is_dir():
+        return fail(f"{d}: not a folder")
+    files = batch_files(d)
+    if not files:
+        return fail(f"{d}: no .mcap files in the batch folder")
+    try:
+        res = merge(files, args.output, args.compression)
+    except (LogOpenError, OSError) as exc:
+        return fail(str(exc), 1)
+    for dmg in res.damage:
+        warn(f"{dmg}; merged what was readable")
+    print(f"merged {res.messages} messages from {len(res.files)} files into {res.out}")
+    return 1 if res.damage else 0
+
+
+def info(args: argparse.Namespace) -> int:
+    from logs.cliutil import fail, warn
+    from logs.info import format_info, log_info
+    from logs.reader import LogOpenError
+
+    code = 0
+    for path in args.files:
+        try:
+            i = log_info(path)
+        except LogOpenError as exc:
+            code = max(code, fail(str(exc)))
+            continue
+        print(format_info(i))
+        if i.damage:
+            warn(f"{path}: {i.damage}; counted up to there")
+            code = max(code, 1)
+    return code
+
+
+def recover(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from logs.cliutil import fail
+    from logs.reader import LogOpenError
+    from logs.recover import recover
+
+    out = args.output or str(Path(args.file).with_suffix(".recovered.mcap"))
+    try:
+        res = recover(args.file, out)
+    except (LogOpenError, ValueError, OSError) as exc:
+        return fail(str(exc), 2 if isinstance(exc, (LogOpenError, ValueError)) else 1)
+    print(f"recovered {res.messages} messages in {res.chunks} complete chunks into {res.out}")
+    if res.damage:
+        print(f"  the input {res.damage}; everything after that was lost")
+    return 0

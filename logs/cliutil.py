@@ -1,0 +1,66 @@
+"""Command-line helpers shared by the log commands. Stdlib at import time: `dexlaunch --help`
+stays fast (docs/conventions.md "Command line")."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+
+def add_bus_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("bus (default: $DEX_BUS, as the launcher sets it)")
+    g.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                   help="Zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    g.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
+                   help="Zenoh endpoint to listen on (repeatable)")
+
+
+def bus_from_args(args: argparse.Namespace) -> Any:
+    from topics.bus import Bus, BusConfig
+
+    cfg = BusConfig.from_env()
+    if args.connect:
+        cfg.connect = list(args.connect)
+    if args.listen:
+        cfg.listen = list(args.listen)
+    return Bus(cfg)
+
+
+def fail(msg: str, code: int = 2) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return code
+
+
+def warn(msg: str) -> None:
+    print(f"warning: {msg}", file=sys.stderr)
+
+
+def parse_seconds(text: str) -> float:
+    """argparse type for `12.5`, `1:02.5` or `1:00:00`."""
+    from logs.keys import parse_time
+
+    t = parse_time(text)
+    if t is None:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time (seconds, m:ss or h:mm:ss)")
+    return t
+
+
+def positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return v
+
+
+def non_negative(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
