@@ -1,16 +1,13 @@
 """The Udacity camera's calibration for the real-image tests.
 
-lanegeom owns modules/lanegeom/data/udacity.yaml (chessboards + straight-road frames). Until it
-exists, a stand-in homography from the lane lines of straight_lines1.jpg is used: the four
-points on the two lines that are commonly used with this camera, taken as a 3.7 m lane between
-6 m and 30 m ahead, with no lens distortion. Say which one was used in the test output.
+lanegeom owns modules/lanegeom/data/udacity.yaml (chessboards + straight-road frames); the
+ego-lane lines of the straight frames are labelled here by hand, in pixels, as the truth.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from modules.lanegeom import CameraCalibration, load_calibration
@@ -20,7 +17,6 @@ REPO = Path(__file__).resolve().parents[2]
 LANEGEOM_YAML = REPO / "modules" / "lanegeom" / "data" / "udacity.yaml"
 IMAGES = DATA / "udacity-calibration" / "test_images"
 STRAIGHT = ("straight_lines1.jpg", "straight_lines2.jpg")
-HALF_LANE = 1.85  # m
 
 # Hand-labelled ego-lane lines on the straight frames (1280x720 px): (i, j) near and far.
 EGO_LINES_PX = {
@@ -29,19 +25,10 @@ EGO_LINES_PX = {
 }
 
 
-def stand_in() -> CameraCalibration:
-    px = np.array([[205, 720], [580, 460], [1110, 720], [703, 460]], dtype=np.float32)
-    ground = np.array([[-HALF_LANE, 6.0], [-HALF_LANE, 30.0], [HALF_LANE, 6.0], [HALF_LANE, 30.0]], dtype=np.float32)
-    h = cv2.getPerspectiveTransform(px, ground)
-    return CameraCalibration(calibration_id="udacity-standin", size=(1280, 720), ground_from_image=h)
-
-
 def udacity_calibration() -> CameraCalibration:
-    if LANEGEOM_YAML.exists():
-        cal = load_calibration(LANEGEOM_YAML)
-        assert isinstance(cal, CameraCalibration)
-        return cal
-    return stand_in()
+    cal = load_calibration(LANEGEOM_YAML)
+    assert isinstance(cal, CameraCalibration), LANEGEOM_YAML
+    return cal
 
 
 def ego_truth(name: str, cal: CameraCalibration) -> list:
