@@ -1,0 +1,24 @@
+# Plum Brook (thesis 10.4, Figures 27-28): paved, unpainted, brush edges, a hand-painted
+# centreline on half of each road, 3 m lanes, poor GPS in the woods, and an a priori map
+# that drifts off the road: following the map alone leaves the lane.
+name: plumbrook
+rndf: ../../shared/data/rndf/swri_site_visit.rndf
+preset: plumbrook
+route: {lanes: ["1.1", "1.1"]}
+start: {s: 0.0, lateral: 0.0, heading_error: 0.0}
+duration: 80.0
+speed: 5.0
+seeds: {world: 11, gps: 12, sensors: 13}
+map_error:
+  offset: [0.4, -0.3]
+  rotation_deg: 0.8
+  scale: 1.004
+  warp: {amplitude: 0.9, wavelength: 70}
+gps:
+  bias: [0.2, -0.1]
+  walk: 0.06
+  noise: 0.08
+  dropouts: [[30.0, 34.0]]
+  poor: [{center: [-40.0, 30.0], radius: 25.0, noise: 0.4, walk: 0.25}]
+lighting: {sun_azimuth: 150, sun_elevation: 35, sky: 235}
+ground: {resolution: 0.04, margin: 20}
