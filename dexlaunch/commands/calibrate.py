@@ -56,7 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cam.add_argument("--lane-width", type=float, default=3.7, help="lane width for --lane-frame, m (default 3.7)")
     cam.add_argument("--calibration", metavar="CAL.yaml", help="an existing calibration, for --grid-image only")
     cam.add_argument("--size", metavar="WxH", help="image size for --points without photos (default: from the photos)")
-    cam.add_argument("--ransac-threshold", type=float, default=0.2, help="RANSAC cutoff for --points, m (default 0.2)")
+    cam.add_argument("--ransac-threshold", type=float, default=3.0, help="RANSAC cutoff for --points, pixels (default 3)")
     cam.add_argument("--id", default="", help="calibration id written into the file (default: output file stem)")
     cam.add_argument("--grid-image", metavar="IMG", help="draw a 1 m ground grid on this image (thesis Figure 35)")
     cam.add_argument("--grid-output", metavar="PNG", help="where the grid picture goes (default: OUT with .grid.png)")

@@ -85,9 +85,13 @@ def homography_from_pairs(
     calibration_id: str = "",
     camera_matrix: np.ndarray | None = None,
     distortion: np.ndarray | None = None,
-    ransac_threshold: float = 0.2,
+    ransac_threshold: float = 3.0,
 ) -> CameraCalibration:
-    """A ground calibration from pixel / local-ground point pairs (Appendix B), RANSAC in metres.
+    """A ground calibration from pixel / local-ground point pairs (Appendix B).
+
+    The homography is fitted ground -> image, with the RANSAC cutoff `ransac_threshold` in
+    pixels, because the hand-marked pixels carry the error (the ground points are taped out);
+    fitting in metres would let the far points, where a pixel spans metres, dominate.
 
     Residuals: `rms_m`, `max_m` (pixels mapped to the ground vs measured points), `rms_px`,
     `max_px` (ground points mapped into the image vs marked pixels), over the RANSAC inliers,
@@ -101,11 +105,11 @@ def homography_from_pairs(
         raise ValueError(f"need at least 4 point pairs of equal count, got {len(ij)} pixels and {len(xy)} ground points")
     cal = CameraCalibration(calibration_id, size, np.eye(3), camera_matrix, distortion)
     und = cal.undistort_pixels(ij)
-    h, mask = cv2.findHomography(und, xy, cv2.RANSAC, ransac_threshold)
-    if h is None:
+    h, mask = cv2.findHomography(xy, und, cv2.RANSAC, ransac_threshold)
+    if h is None or abs(np.linalg.det(h)) < 1e-300:
         raise ValueError("no homography fits these point pairs (are four of them collinear?)")
     inl = mask.ravel().astype(bool)
-    cal.ground_from_image = orient_homography(h, und[inl])
+    cal.ground_from_image = orient_homography(np.linalg.inv(h), und[inl])
     cal.residuals = pair_residuals(cal, ij[inl], xy[inl])
     cal.residuals.update(inliers=float(inl.sum()), pairs=float(len(ij)))
     return cal

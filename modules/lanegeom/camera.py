@@ -156,9 +156,13 @@ class CameraCalibration:
         return ij if undistorted else self.distort_pixels(ij)
 
     def fit_to_image(self, fit: Fit, step: float = DEFAULT_STEP, length: float | None = None) -> np.ndarray:
-        """Pixels `(n, 2)` along a fit out to its valid length (or `length`); invisible points dropped."""
+        """Pixels `(n, 2)` along a fit from its start out to its valid length (or `length`);
+        points behind the camera or outside the image are dropped."""
         ij = self.ground_to_image(sample_points(fit.coeffs, fit.valid_length if length is None else length, step, fit.start))
-        return ij[np.all(np.isfinite(ij), axis=1)]
+        w, h = self.size
+        with np.errstate(invalid="ignore"):
+            inside = (ij[:, 0] >= 0) & (ij[:, 0] <= w - 1) & (ij[:, 1] >= 0) & (ij[:, 1] <= h - 1)
+        return ij[inside]
 
     def fit_from_image(self, ij: np.ndarray, order: int = 2, **fields) -> Fit:
         """A fit through image points mapped to the ground; valid length = farthest point (7.2.3)."""

@@ -1,0 +1,52 @@
+"""Calibration YAML files: round trip and errors that name file, line and value."""
+
+import numpy as np
+import pytest
+
+from modules.lanegeom.calibration_io import (
+    CalibrationError,
+    load_calibration,
+    parse_calibration,
+    save_calibration,
+)
+from modules.lanegeom.camera import Intrinsics, PinholeCamera
+from modules.lanegeom.lidar import LidarCalibration
+from modules.lanegeom.rotation import Mount
+
+
+def test_camera_and_lidar_round_trip(tmp_path):
+    cam = PinholeCamera(Intrinsics.from_lens(4.5, (3.6, 2.7), (640, 480)), Mount(y=2.0, z=1.8, pitch=-9.0), (640, 480))
+    cal = cam.calibration("front_left")
+    cal.distortion = np.array([-0.2, 0.05, 0.0, 0.0, 0.0])
+    cal.residuals = {"rms_px": 0.4}
+    save_calibration(cal, tmp_path / "c.yaml")
+    back = load_calibration(tmp_path / "c.yaml")
+    assert back.calibration_id == "front_left" and back.size == (640, 480) and back.mount == cal.mount
+    assert np.allclose(back.ground_from_image, cal.ground_from_image, rtol=1e-15)
+    assert np.allclose(back.distortion, cal.distortion) and back.residuals == {"rms_px": 0.4}
+    lid = LidarCalibration("road", Mount(y=2.1, z=1.0, pitch=-8.0))
+    save_calibration(lid, tmp_path / "l.yaml")
+    assert load_calibration(tmp_path / "l.yaml") == lid
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("calibration_id: x\nkind: camera\nimage_size: [640, 480]\nground_from_image: [[1, 0], [0, 1]]\n",
+         "f.yaml:4: ground_from_image: expected shape [3, 3], got [[1, 0], [0, 1]]"),
+        ("calibration_id: x\nkind: camera\nimage_size: [640, oops]\n", "f.yaml:3: image_size: expected numbers, got [640, 'oops']"),
+        ("calibration_id: x\nkind: radar\n", "f.yaml:2: kind must be camera or lidar, got 'radar'"),
+        ("kind: lidar\nmount: {x: 1}\n", "f.yaml:1: missing required field 'calibration_id'"),
+        ("calibration_id: x\nkind: lidar\nmount: {x: 1, heave: 2}\n", "f.yaml:3: mount: unknown keys ['heave']"),
+        ("calibration_id: x\n  bad: [\n", "f.yaml:2: not valid YAML"),
+    ],
+)
+def test_errors_name_file_line_and_value(text, message):
+    with pytest.raises(CalibrationError) as err:
+        parse_calibration(text, "f.yaml")
+    assert str(err.value).startswith(message)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(CalibrationError, match="nope.yaml: cannot read"):
+        load_calibration(tmp_path / "nope.yaml")
