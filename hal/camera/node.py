@@ -3,8 +3,9 @@
 Publishes `dex/camera/<camera_id>/frame` (topics.messages.CameraFrame) at the camera's rate,
 raw YUV 4:2:2 or BGR as `encoding` says, with the camera's calibration id. The rate is held by
 the device, or for recordings by an absolute schedule (hal.camera.pacing), never by
-sleep(period). `fps`, when given, is filled into the spec if it has none, and a faster camera
-is decimated to it on an absolute grid. Dropped frames, late reads and reconnects are counted
+sleep(period). `fps`, when given, is asked of a device (v4l2, iidc) whose spec has no fps=, and
+a faster source (a camera, or a recording at its own rate) is decimated to it on an absolute
+grid. A recording plays at its spec's fps=, else its sidecar timing, else its container's rate. Dropped frames, late reads and reconnects are counted
 and reported in the module status (`dropped` for the topic, the rest in `message`).
 
     python -m topics.runtime hal.camera.node:CameraNode --name camera_front_center \

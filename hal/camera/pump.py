@@ -28,8 +28,9 @@ from topics.messages import CameraFrame, PixelEncoding
 
 log = logging.getLogger("hal.camera")
 
-#: Schemes whose `fps=` the node may fill in from its own `fps` parameter.
-FPS_SCHEMES = ("file", "images", "v4l2", "iidc")
+#: Devices whose `fps=` the node fills in from its own `fps`. A recording keeps its own timing
+#: (spec fps=, else its sidecar, else the container rate) and is decimated to the node's rate.
+FPS_SCHEMES = ("v4l2", "iidc")
 RETRY_MIN_S, RETRY_MAX_S = 0.2, 2.0
 
 

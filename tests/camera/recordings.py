@@ -11,12 +11,12 @@ from hal.camera.files.timestamps import StampRow, format_timestamps
 
 
 def frame_with_value(i: int, w: int = 64, h: int = 48) -> np.ndarray:
-    """A flat BGR frame whose brightness identifies it after lossy coding."""
-    return np.full((h, w, 3), 20 + 30 * i, np.uint8)
+    """A flat BGR frame whose brightness identifies it (i < 31) after lossy coding."""
+    return np.full((h, w, 3), 4 + 8 * (i % 31), np.uint8)
 
 
 def value_of(img: np.ndarray) -> int:
-    return round((float(img.mean()) - 20) / 30)
+    return round((float(img.mean()) - 4) / 8)
 
 
 def write_avi(path: Path, n: int, fps: float = 15.0, w: int = 64, h: int = 48,

@@ -66,7 +66,12 @@ def test_struct_layouts_match_the_headers() -> None:
     assert (frame.stride.offset, frame.timestamp.offset, frame.frames_behind.offset) == (40, 72, 80)
     assert frame.allocated_image_bytes.offset == 104
     assert (b.CameraStruct.vendor.offset, b.CameraStruct.model.offset) == (144, 152)
-    assert "uint64_t             timestamp;" in (HEADERS / "video.h").read_text()
+    # And the fields come in the header's order.
+    text = (HEADERS / "video.h").read_text()
+    body = text[text.index("typedef struct __dc1394_video_frame"):text.index("} dc1394video_frame_t;")]
+    body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
+    names = re.findall(r"(\w+)\s*(?:\[\d\])?\s*;", body)
+    assert names == [f[0] for f in b.VideoFrame._fields_]
 
 
 def test_mode_tables_match_the_headers() -> None:
