@@ -1,0 +1,115 @@
+"""Camera frames from the world (thesis 4.2): each pixel is mapped to the ground plane through
+the camera's calibration and the vehicle's true pose, and the ground raster is sampled there,
+all in one cv2.warpPerspective (image -> vehicle ground -> world -> raster is one homography).
+Above the horizon (and beyond `max_range`) is sky. Then auto-exposure (a bright sky in view
+darkens the road, as the DFK 21AF04 did) and sensor noise.
+
+Deterministic: frame k of a camera depends only on the scenario, the pose and k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from hal.sim.ground import GroundRaster
+from hal.sim.rig import CameraRig, pinhole
+from hal.sim.scenario import Lighting
+from modules.lanegeom import CameraCalibration
+
+MAX_RANGE = 150.0  # m of ground drawn before the sky
+AE_TARGET = 105.0  # mean grey level the auto-exposure aims at
+NOISE_SIGMA = 3.0  # grey levels of sensor noise
+NOISE_MEAN = 8  # noise is stored as uint8 around this mean
+BASE_EXPOSURE_US = 4000.0
+
+
+def vehicle_to_world(east: float, north: float, heading_deg: float) -> NDArray[np.float64]:
+    """3x3: [e, n, 1] = V @ [x right, y forward, 1] for a vehicle at a pose (Appendix C)."""
+    h = np.radians(heading_deg)
+    c, s = np.cos(h), np.sin(h)
+    return np.array([[c, s, east], [-s, c, north], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class CameraRenderer:
+    """Renders one camera of the rig from a ground raster."""
+
+    rig: CameraRig
+    ground: GroundRaster
+    lighting: Lighting
+    seed: int
+    auto_exposure: bool = True
+    noise: bool = True
+    calibration: CameraCalibration = field(init=False)
+    _gain: float | None = field(default=None, init=False)
+
+    def __post_init__(self) -> None:
+        cam = pinhole(self.rig)
+        self.calibration = cam.calibration(f"sim_{self.rig.camera_id}")
+        self.size = cam.size
+        w, h = self.size
+        jj, ii = np.mgrid[0:h, 0:w]
+        ij = np.column_stack([ii.ravel(), jj.ravel()]).astype(float)
+        xy = self.calibration.image_to_ground(ij, undistorted=True)
+        dist = np.hypot(xy[:, 0] - self.rig.mount.x, xy[:, 1] - self.rig.mount.y)
+        sky = ~np.isfinite(dist) | (dist > MAX_RANGE)
+        self.sky_mask = sky.reshape(h, w).astype(np.uint8)
+        self.sky = self._sky_image(cam)
+        rng = np.random.default_rng(self.seed)
+        noise = rng.normal(NOISE_MEAN, NOISE_SIGMA, (h + 32, w + 32, 3))
+        self._noise = np.clip(noise, 0, 255).astype(np.uint8)
+        self._to_cells = self.ground.geometry.world_to_cell()
+
+    def _sky_image(self, cam) -> NDArray[np.uint8]:
+        """A sky brighter at the horizon, with a glow where the sun is in view."""
+        w, h = self.size
+        rot, _ = cam.world_to_camera()
+        k_inv = np.linalg.inv(cam.intrinsics.matrix)
+        jj, ii = np.mgrid[0:h, 0:w]
+        rays = np.stack([ii, jj, np.ones_like(ii)], axis=-1).reshape(-1, 3) @ k_inv.T @ rot  # vehicle axes
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        elev = np.clip(rays[:, 2], 0.0, 1.0)
+        base = self.lighting.sky * (1.0 - 0.25 * elev)
+        bgr = np.stack([base, base * 0.93, base * 0.82], axis=-1)  # slightly blue
+        # The sun's direction relative to the car heading is not known here; the glow sits on
+        # the camera's own azimuth of the sun as if the car faced north (kept fixed, cheap).
+        az, el = np.radians(self.lighting.sun_azimuth), np.radians(self.lighting.sun_elevation)
+        sun = np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)])
+        glow = np.clip(rays @ sun, 0.0, 1.0) ** 40 * 60.0
+        return np.clip(bgr + glow[:, None], 0, 255).astype(np.uint8).reshape(h, w, 3)
+
+    def homography(self, east: float, north: float, heading: float) -> NDArray[np.float64]:
+        """Image pixel -> raster cell, for the vehicle at a pose."""
+        return self._to_cells @ vehicle_to_world(east, north, heading) @ self.calibration.ground_from_image
+
+    def render_clean(self, east: float, north: float, heading: float) -> NDArray[np.uint8]:
+        """The ground and sky without exposure or noise (geometry tests use this)."""
+        w, h = self.size
+        m = self.homography(east, north, heading)
+        img = cv2.warpPerspective(self.ground.bgr, m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                  borderMode=cv2.BORDER_CONSTANT, borderValue=self.ground.far_color)
+        cv2.copyTo(self.sky, self.sky_mask, img)
+        return img
+
+    def render(self, east: float, north: float, heading: float, index: int) -> tuple[NDArray[np.uint8], float]:
+        """Frame `index` at a pose: (BGR image, exposure in microseconds)."""
+        img = self.render_clean(east, north, heading)
+        gain = 1.0
+        if self.auto_exposure:
+            mean = float(np.mean(cv2.mean(img)[:3]))
+            want = float(np.clip(AE_TARGET / max(mean, 1.0), 0.35, 3.0))
+            # The camera's exposure loop settles over a few frames.
+            self._gain = want if self._gain is None else self._gain + 0.5 * (want - self._gain)
+            gain = self._gain
+        if not self.noise:
+            return (cv2.convertScaleAbs(img, alpha=gain) if gain != 1.0 else img), BASE_EXPOSURE_US * gain
+        r = np.random.default_rng((self.seed, index))
+        dy, dx = (int(v) for v in r.integers(0, 32, 2))
+        w, h = self.size
+        out = cv2.convertScaleAbs(img, alpha=gain, beta=-NOISE_MEAN)
+        cv2.add(out, self._noise[dy:dy + h, dx:dx + w], dst=out)
+        return out, BASE_EXPOSURE_US * gain
