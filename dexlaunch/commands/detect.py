@@ -1,0 +1,192 @@
+"""`dexlaunch detect DETECTOR INPUT`: run one road detector (thesis 6, 7) on images, a video or a log."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+HELP = """\
+Run one road detection module of thesis sections 6 and 7 on recorded data and print what it
+finds: one line per frame, or with --json one JSON object per frame holding the fits in the
+local frame (x = a*y^2 + b*y + c, metres, +x right, +y forward), their confidence, valid length,
+position and kind, and how many candidates each filter removed.
+
+DETECTOR is one of: edge_crawler, rake_edge, color_roadbed, texture_road, side_camera,
+lidar_road. INPUT is an image, a folder of images (sorted by name), a video file, or an MCAP
+log (camera frames of --camera, or for lidar_road the LIDAR scans plus the physical state).
+
+--overlay OUTDIR writes one PNG per frame in the thesis's style: curves or scanlines found (red),
+fits kept (green, with confidence), fits rejected by each filter (one colour per filter, named in
+the legend), edge points (yellow) and the predicted lines of --context (blue dashes).
+
+Examples:
+  dexlaunch detect rake_edge ../shared/data/udacity-calibration/test_images \\
+      --calibration modules/lanegeom/data/udacity.yaml --overlay /tmp/rake
+  dexlaunch detect edge_crawler run.mcap --camera front_center --calibration front_center.yaml --json
+"""
+
+IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".ppm", ".pgm", ".tif", ".tiff"}
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("detect", help="run a road detector on images, a video or a log",
+                              description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("detector", metavar="DETECTOR", help="edge_crawler, rake_edge, color_roadbed, texture_road, "
+                   "side_camera or lidar_road")
+    p.add_argument("input", metavar="INPUT", type=Path, help="image, folder of images, video or .mcap log")
+    p.add_argument("--calibration", type=Path, metavar="CAL",
+                   help="calibration YAML of the camera (or the LIDAR for lidar_road); required")
+    p.add_argument("--context", type=Path, metavar="CTX.yaml",
+                   help="a road context (RoadContext fields: predicted_lines, straight, lane_width, ...)")
+    p.add_argument("--params", default="{}", metavar="JSON",
+                   help="detector parameters as a JSON object, e.g. '{\"downsample\": 2}'")
+    p.add_argument("--camera", default="", help="log input: camera id of the frames (default: the first)")
+    p.add_argument("--json", action="store_true", help="print one JSON object per frame")
+    p.add_argument("--overlay", type=Path, metavar="OUTDIR", help="write overlay pictures to OUTDIR")
+    p.add_argument("--limit", type=int, default=0, help="stop after this many frames (0 = all)")
+    p.set_defaults(func=run)
+
+
+def _fail(msg: str) -> int:
+    print(f"dexlaunch detect: {msg}", file=sys.stderr)
+    return 2
+
+
+def run(args: argparse.Namespace) -> int:
+    from modules.detect_common.catalog import DETECTORS
+
+    if args.detector not in DETECTORS:
+        return _fail(f"unknown detector {args.detector!r}; choose one of {', '.join(DETECTORS)}")
+    if not args.input.exists():
+        return _fail(f"{args.input}: no such file or folder")
+    if args.calibration is None:
+        return _fail("--calibration CAL is required (a lanegeom calibration YAML)")
+    try:
+        params = json.loads(args.params)
+    except json.JSONDecodeError as exc:
+        return _fail(f"--params: not JSON at column {exc.colno}: {exc.msg} (got {args.params!r})")
+    if not isinstance(params, dict):
+        return _fail(f"--params: expected a JSON object, got {args.params!r}")
+    from pydantic import ValidationError
+
+    from modules.detect_common.context import ContextFileError, load_context
+    from modules.lanegeom import CalibrationError, load_calibration
+
+    entry = DETECTORS[args.detector]
+    core_cls, params_cls = entry.load()
+    try:
+        cal = load_calibration(args.calibration)
+        ctx = load_context(args.context) if args.context else None
+        core = core_cls(params_cls.model_validate(params))
+    except (CalibrationError, ContextFileError) as exc:
+        return _fail(str(exc))
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        where = ".".join(str(x) for x in err["loc"])
+        return _fail(f"--params: {where}: {err['msg']} (got {err.get('input')!r})")
+    want = "lidar" if entry.sensor == "lidar" else "camera"
+    if (type(cal).__name__ == "LidarCalibration") != (want == "lidar"):
+        return _fail(f"{args.calibration}: is not a {want} calibration, which {args.detector} needs")
+    if args.overlay:
+        args.overlay.mkdir(parents=True, exist_ok=True)
+    if entry.sensor == "lidar":
+        from dexlaunch.commands.detect_lidar import lidar_frames
+        frames = lidar_frames(args.input)
+    else:
+        frames = _camera_frames(args.input, args.camera)
+    n = 0
+    try:
+        for name, stamp, data in frames:
+            _one(args, core, cal, ctx, name, stamp, data)
+            n += 1
+            if args.limit and n >= args.limit:
+                break
+    except InputError as exc:
+        return _fail(str(exc))
+    if n == 0:
+        return _fail(f"{args.input}: no frames found")
+    return 0
+
+
+class InputError(ValueError):
+    """An input that cannot be read; the message names the file."""
+
+
+def _camera_frames(path: Path, camera: str):
+    """(name, stamp ns, BGR image) of every frame of an image, folder, video or log."""
+    import cv2
+
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        for k, f in enumerate(files):
+            img = cv2.imread(str(f))
+            if img is None:
+                raise InputError(f"{f}: not a readable image")
+            yield f.stem, k, img
+    elif path.suffix.lower() in IMAGE_SUFFIXES:
+        img = cv2.imread(str(path))
+        if img is None:
+            raise InputError(f"{path}: not a readable image")
+        yield path.stem, 0, img
+    elif path.suffix.lower() == ".mcap":
+        yield from _log_frames(path, camera)
+    else:
+        cap = cv2.VideoCapture(str(path))
+        if not cap.isOpened():
+            raise InputError(f"{path}: not an image, folder, MCAP log or readable video")
+        k = 0
+        try:
+            while True:
+                ok, img = cap.read()
+                if not ok:
+                    break
+                yield f"{path.stem}_{k:05d}", int(cap.get(cv2.CAP_PROP_POS_MSEC) * 1e6), img
+                k += 1
+        finally:
+            cap.release()
+
+
+def _log_frames(path: Path, camera: str):
+    from logs.reader import LogOpenError, LogReader
+    from modules.detect_common.frame import frame_to_bgr
+    from topics.codec import decode
+    from topics.messages import CameraFrame
+
+    try:
+        reader = LogReader(str(path))
+    except (LogOpenError, OSError) as exc:
+        raise InputError(f"{path}: cannot open the log: {exc}") from None
+    with reader:
+        topics = [t for t in reader.topics() if t.startswith("dex/camera/") and t.endswith("/frame")]
+        want = f"dex/camera/{camera}/frame" if camera else (topics[0] if topics else "")
+        if want not in topics:
+            raise InputError(f"{path}: no frames of camera {camera or '(any)'!r}; the log has {topics}")
+        for rec in reader.messages(keep=lambda t: t == want):
+            frame = decode(CameraFrame, rec.data)
+            yield f"{frame.camera_id}_{frame.sequence:06d}", frame.stamp, frame_to_bgr(frame)
+
+
+def _one(args: argparse.Namespace, core, cal, ctx, name: str, stamp: int, data) -> None:
+    import time
+
+    t0 = time.perf_counter()
+    det = core.detect(data, cal, ctx)
+    ms = (time.perf_counter() - t0) * 1e3
+    fits = [f.model_dump(mode="json") for f in det.line_fits(args.detector)]
+    if args.json:
+        print(json.dumps({"frame": name, "stamp": stamp, "detector": args.detector, "ms": round(ms, 2),
+                          "fits": fits, "rejected": det.counts()}), flush=True)
+    else:
+        desc = ", ".join(f"x={f['c']:+.2f}{f['b']:+.3f}y{f['a']:+.5f}y^2 conf {f['confidence']:.2f} "
+                         f"to {f['valid_length']:.0f} m" for f in fits)
+        print(f"{name}: {len(fits)} lines ({ms:.1f} ms){': ' + desc if desc else ''}", flush=True)
+    if args.overlay and hasattr(data, "shape"):
+        import cv2
+
+        from modules.detect_common.context import predicted_fits
+        from modules.detect_common.overlay import draw_overlay
+
+        img = draw_overlay(data, cal, det, predicted_fits(ctx), title=f"{args.detector} {name}")
+        cv2.imwrite(str(args.overlay / f"{name}_{args.detector}.png"), img)

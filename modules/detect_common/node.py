@@ -1,0 +1,52 @@
+"""The thin node every camera detector shares (thesis 5.2, 6): frames in, LineReport out.
+
+Subscribes `dex/camera/<camera>/frame` keeping only the newest frame, so it runs at the
+camera's rate or as fast as it can, reads the road context (latest, may be absent) and
+publishes the core's lines on `dex/detect/<name>/lines`. The core runs in a worker thread so the
+module's heartbeat keeps beating while an image is processed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, Field
+
+from modules.detect_common.frame import frame_to_bgr
+from modules.lanegeom import CameraCalibration, load_calibration
+from topics.messages import CameraFrame
+from topics.runtime import Module
+
+
+class CameraNodeParams(BaseModel):
+    model_config = {"extra": "forbid"}
+    camera: str = Field("front_center", description="camera id: reads dex/camera/<camera>/frame")
+    calibration: str = Field(..., description="camera calibration YAML (lanegeom format)")
+
+
+class CameraDetectorNode(Module):
+    """Subclasses set `Params` (with a `detector` field) and `make_core`."""
+
+    Params: ClassVar[type[BaseModel]] = CameraNodeParams
+
+    def make_core(self) -> Any:
+        raise NotImplementedError
+
+    async def setup(self) -> None:
+        cal = load_calibration(self.params.calibration)
+        if not isinstance(cal, CameraCalibration):
+            raise ValueError(f"{self.params.calibration}: is a LIDAR calibration, a camera one is needed")
+        self.cal = cal
+        self.core = self.make_core()
+        self.detector_name = self.params.detector.name
+        self.out = self.output(f"dex/detect/{self.detector_name}/lines")
+        self.ctx = self.input("dex/tracker/context")
+        self.frames_done = 0
+        self.on(f"dex/camera/{self.params.camera}/frame", self.on_frame, maxlen=1)
+
+    async def on_frame(self, frame: CameraFrame) -> None:
+        bgr = frame_to_bgr(frame)
+        det = await asyncio.to_thread(self.core.detect, bgr, self.cal, self.ctx.get())
+        self.out.put(det.report(frame.stamp, self.detector_name, frame.camera_id))
+        self.frames_done += 1

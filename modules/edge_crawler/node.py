@@ -1,0 +1,19 @@
+"""The EdgeCrawler node: one camera's frames in, its LineReport out (see detect_common.node)."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from modules.detect_common.node import CameraDetectorNode, CameraNodeParams
+from modules.edge_crawler.core import EdgeCrawler, EdgeCrawlerParams
+
+
+class Params(CameraNodeParams):
+    detector: EdgeCrawlerParams = Field(default_factory=EdgeCrawlerParams)
+
+
+class EdgeCrawlerNode(CameraDetectorNode):
+    Params = Params
+
+    def make_core(self) -> EdgeCrawler:
+        return EdgeCrawler(self.params.detector)
