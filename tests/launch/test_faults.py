@@ -1,0 +1,140 @@
+"""Faults under a real launcher: kill -9, a crash loop, a hung event loop; then Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+from dexlaunch.session_view import collect
+from tests.conftest import free_port
+from tests.launch.helpers import (
+    LauncherProc,
+    running,
+    session_processes,
+    wait_until,
+    write_manifest,
+)
+
+TICK_BACKOFF = 0.2
+
+
+def rows_by_name(ep: str) -> dict[str, object]:
+    return {r.module: r for r in collect([ep], wait_s=1.1).rows}
+
+
+def test_kill9_crash_loop_watchdog_then_sigint(tmp_path: Path) -> None:
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    fast = {"policy": "on-failure", "max_restarts": 5, "window_s": 60, "backoff_s": TICK_BACKOFF}
+    man = write_manifest(tmp_path / "faults.yaml", f"faults{port}", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
+         "params": {"rate_hz": 20}, "restart": fast},
+        {"name": "listener", "entry": "tests.launch.fault_modules:Listener", "computer": "pc",
+         "timeouts": {"dex/detect/ticker/lines": 0.3}},
+        {"name": "crasher", "entry": "tests.launch.fault_modules:Crasher", "computer": "pc",
+         "params": {"after_s": 0.2}, "restart": {**fast, "max_restarts": 2, "backoff_s": 0.1}},
+        {"name": "hanger", "entry": "tests.launch.fault_modules:Hanger", "computer": "pc",
+         "params": {"after_s": 1.5}, "watchdog_s": 1.0, "restart": fast},
+    ], grace_s=2.0)
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    try:
+        assert la.wait_line(r"pc/tick: running", 20), la.text()
+        assert la.wait_line(r"pc/listener: running", 20), la.text()
+        rows = wait_until(lambda: (r := rows_by_name(ep)).get("listener") and
+                          not r["listener"].stale_inputs and r, 10)
+        assert rows, f"listener never read the ticker:\n{la.text()}"
+        listener_pid = rows["listener"].pid
+        tick_pid = la.started()["tick"][0]
+
+        # kill -9: restarted within 1 s plus its backoff; the listener sees only a timeout.
+        os.kill(tick_pid, signal.SIGKILL)
+        killed = time.monotonic()
+        m = la.wait_line(r"pc/tick: started pid (\d+)", 1.0 + TICK_BACKOFF + 0.5, after=killed)
+        assert m and int(m.group(1)) != tick_pid, la.text()
+        restart_s = [t for t, line in la.lines if line.endswith(f"started pid {m.group(1)}")][0]
+        assert restart_s - killed <= 1.0 + TICK_BACKOFF, (restart_s - killed, la.text())
+        rows = wait_until(lambda: (r := rows_by_name(ep)).get("listener") and
+                          r["listener"].timeouts > 0 and not r["listener"].stale_inputs and r, 10)
+        assert rows, la.text()
+        assert rows["listener"].pid == listener_pid and rows["listener"].restarts == 0
+
+        # The crash loop ends after max_restarts and shows as failed in ps.
+        assert la.wait_line(r"pc/crasher: .*gave up after 2 restarts", 20), la.text()
+        rows = wait_until(lambda: (r := rows_by_name(ep)).get("crasher") and
+                          r["crasher"].state == "failed" and r, 5)
+        assert rows and rows["crasher"].restarts == 2, la.text()
+
+        # The hung module is killed by its watchdog and restarted.
+        assert la.wait_line(r"pc/hanger: watchdog: no heartbeat", 15), la.text()
+        assert wait_until(lambda: len(la.started().get("hanger", [])) >= 2, 5), la.text()
+
+        # The others kept running all along.
+        rows = rows_by_name(ep)
+        assert rows["listener"].pid == listener_pid and rows["listener"].state == "running"
+        assert rows["tick"].pid == int(m.group(1)) and rows["tick"].state == "degraded"  # no context
+
+        # Ctrl-C: everything stops, the exit code says modules failed, no process is left.
+        code = la.stop(signal.SIGINT)
+        assert code == 1, la.text()
+        pids = [p for ps in la.started().values() for p in ps]
+        assert len(pids) >= 7
+        assert wait_until(lambda: not any(running(p) for p in pids), 5), la.text()
+        assert session_processes(str(port)) == []
+    finally:
+        la.close()
+
+
+def test_sigkill_of_the_launcher_leaves_no_orphans(tmp_path: Path) -> None:
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    man = write_manifest(tmp_path / "orphans.yaml", f"orph{port}", [{"name": "pc", "listen": [ep]}], [
+        {"name": f"t{i}", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
+         "params": {"rate_hz": 5}} for i in range(3)])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    try:
+        assert wait_until(lambda: la.text().count(": running") == 3, 20), la.text()
+        pids = [p for ps in la.started().values() for p in ps]
+        assert all(running(p) for p in pids)
+        la.stop(signal.SIGKILL)
+        assert wait_until(lambda: not any(running(p) for p in pids), 5), \
+            [p for p in pids if running(p)]
+        assert session_processes(str(port)) == []
+    finally:
+        la.close()
+
+
+def test_bad_manifest_starts_nothing_and_names_the_line(tmp_path: Path) -> None:
+    import subprocess
+
+    from tests.conftest import REPO
+    from tests.launch.helpers import PY
+
+    port = free_port()
+    man = tmp_path / "bad.yaml"
+    man.write_text(f"""session: bad
+computers:
+  - name: pc
+    listen: [tcp/127.0.0.1:{port}]
+modules:
+  - name: tick
+    entry: tests.bus.sample_modules:Ticker
+    computer: pc
+  - name: tick
+    entry: tests.bus.sample_modules:Ticker
+    computer: pc
+    params: {{rate_hz: fast}}
+  - name: ghost
+    entry: tests.bus.sample_modules:Ghost
+    computer: nowhere
+""")
+    out = subprocess.run([PY, "-m", "dexlaunch", "up", str(man), "--plain", "--duration", "5"],
+                         cwd=REPO, capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    assert "started pid" not in out.stdout and "router on" not in out.stdout
+    for line, what in ((9, "duplicate module name"), (12, "rate_hz"), (14, "Ghost"),
+                       (15, "unknown computer")):
+        assert any(f"bad.yaml:{line}:" in ln and what in ln for ln in out.stderr.splitlines()), \
+            (line, what, out.stderr)
