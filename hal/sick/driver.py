@@ -103,7 +103,7 @@ class SickDriver:
         self.config = config
         self.clock_ns = clock_ns
         self.stats = DriverStats()
-        self.parser = StreamParser(replies=True)
+        self.parser = StreamParser(replies=True, address=config.address)
         self.link: SerialLink | None = None
         self.state = "disconnected"
         self.device_type = ""

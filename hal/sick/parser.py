@@ -59,6 +59,9 @@ class StreamParser:
 
     replies: bool = True
     report_bad_frames: bool = False
+    # Replies come from 80h + the device's address; None accepts any. Knowing it keeps the
+    # "02 C4" of a C4h's own length field from looking like a frame start.
+    address: int | None = 0
     stats: ParserStats = field(default_factory=ParserStats)
     _buf: bytearray = field(default_factory=bytearray)
     _skipping: bool = False
@@ -80,6 +83,8 @@ class StreamParser:
             return -1
         addr = buf[pos + 1]
         if self.replies != bool(addr & REPLY_BIT):
+            return 0
+        if self.replies and self.address is not None and addr != REPLY_BIT | self.address:
             return 0
         (length,) = struct.unpack_from("<H", buf, pos + 2)
         min_len = 2 if self.replies else 1
@@ -125,6 +130,17 @@ class StreamParser:
                     self._rejected.add(pos)
                 elif total == 0:
                     self._rejected.add(pos)
+            pos += 1
+
+    def _header_within(self, start: int, end: int) -> int:
+        """Offset of the first plausible header in [start, end), or -1."""
+        pos = start
+        while True:
+            pos = self._buf.find(b"\x02", pos, end)
+            if pos < 0:
+                return -1
+            if self._plausible(pos) > 0:
+                return pos
             pos += 1
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[Event]:
@@ -176,6 +192,14 @@ class StreamParser:
                 consumed += later
                 continue
             if not self._valid(0, total):
+                inner = self._header_within(1, total)
+                if inner > 0 and not self._suspect:
+                    # another frame starts inside this one's claimed length: this one was
+                    # cut short and the next followed (a request, or a dead line, 4.3)
+                    self.stats.truncated += 1
+                    self._skip(inner)
+                    consumed += inner
+                    continue
                 if not self._suspect:  # a header inside a failed frame is not a frame
                     self.stats.crc_errors += 1
                     if self.report_bad_frames:

@@ -1,0 +1,156 @@
+"""The driver against the emulator over real pseudo-terminals (and a real emulator process)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hal.sick.driver import DriverConfig, ScanEvent, SickDriver
+from hal.sick.emulator.device import LmsDevice, Timing
+from hal.sick.emulator.faults import Faults
+from hal.sick.emulator.runner import Emulator
+from hal.sick.emulator.scene import RoadScene
+from tests.conftest import REPO
+
+
+def _wait(cond: Callable[[], bool], timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.02)
+
+
+def _collect(drv: SickDriver, seconds: float) -> list[ScanEvent]:
+    out: list[ScanEvent] = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        out += drv.read(0.05)
+    return out
+
+
+def test_power_up_38400_then_500000_stream_and_stop(tmp_path: Path) -> None:
+    with Emulator(tmp_path / "lms") as emu:
+        drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=38400))
+        drv.connect()  # finds the device at its power-on 9600, configures, switches
+        assert emu.device.baud == 38400 and emu.device.eeprom_writes == 1
+        slow = _collect(drv, 0.8)
+        assert len(slow) >= 3
+        gaps = {(b.scan.scan_index - a.scan.scan_index) & 0xFF for a, b in zip(slow, slow[1:], strict=False)}
+        assert gaps == {12}  # Table 10-17: 11 scans lost between two sent at 38400 Bd
+        drv.close()
+        assert emu.device.operating_mode == 0x25  # stopped with 20h 25h
+
+        fast = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=500000))
+        fast.connect()  # finds it at 38400 this time; configuration already right
+        assert emu.device.baud == 500000 and emu.device.eeprom_writes == 1
+        assert fast.stats.config_writes == 0
+        scans = _collect(fast, 1.0)
+        fast.close()
+    assert len(scans) >= 50 and fast.stats.scans_lost == 0
+    scene = RoadScene()
+    for ev in scans[:5]:
+        want, refl = scene(ev.scan.scan_index)
+        np.testing.assert_allclose(ev.scan.ranges_m, want, atol=0.0051)
+        assert (ev.scan.reflectivity == refl).all()
+    stamps = np.diff([ev.stamp_ns for ev in scans]) / 1e9
+    assert abs(np.median(stamps) - 0.01332) < 0.002
+    assert all(ev.stamp_ns < ev.received_ns for ev in scans)
+
+
+def test_slow_mode_changes_and_a_wrong_password(tmp_path: Path) -> None:
+    device = LmsDevice(timing=replace(Timing(), mode_change_s=0.7))
+    with Emulator(tmp_path / "lms", device=device):
+        drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=9600))
+        drv.connect()  # each 20h reply takes 0.7 s; the driver allows up to 3 s
+        assert drv.connected and len(_collect(drv, 0.8)) >= 1
+        drv.close()
+    with Emulator(tmp_path / "lms2", device=LmsDevice(password=b"OTHERPWD")):
+        bad = SickDriver(DriverConfig(port=str(tmp_path / "lms2"), baud=9600))
+        with pytest.raises(Exception, match="password"):
+            bad.connect()
+        bad.close()
+
+
+def test_faults_lose_only_the_damaged_scans(tmp_path: Path) -> None:
+    faults = Faults(crc=0.01, truncate=0.01, garbage=0.05)
+    with Emulator(tmp_path / "lms", faults=faults, seed=3) as emu:
+        drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=500000))
+        stop = threading.Event()
+        got: list[ScanEvent] = []
+        errors: list[BaseException] = []
+
+        def run() -> None:
+            try:
+                drv.run(stop, got.append)
+            except BaseException as exc:  # the driver must never raise
+                errors.append(exc)
+
+        th = threading.Thread(target=run, daemon=True)
+        th.start()
+        _wait(lambda: emu.stats.crc_faults >= 1 and emu.stats.truncate_faults >= 1
+              and emu.stats.garbage_faults >= 3, 20, "at least one fault of each kind")
+        stop.set()
+        th.join(10)
+    assert not errors and not th.is_alive()
+    damaged = emu.stats.crc_faults + emu.stats.truncate_faults
+    p = drv.stats.parser
+    assert p["crc_errors"] >= 1 and p["truncated"] >= 1 and p["garbage_bytes"] >= 1
+    # every intact scan arrives; the last one may be cut by the final 20h 25h
+    assert emu.stats.scans_sent - damaged - 1 <= len(got) <= emu.stats.scans_sent - damaged
+    assert drv.stats.scans_lost in (damaged, damaged + 1)
+    assert drv.stats.disconnects == 0
+
+
+def _start_emulator(link: Path) -> subprocess.Popen[bytes]:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen([sys.executable, "-m", "dexlaunch", "sick-emulator", "--link",
+                             str(link)], env=env, stderr=subprocess.PIPE)
+    _wait(link.exists, 15, f"the emulator's symlink {link}")
+    return proc
+
+
+def _end(proc: subprocess.Popen[bytes]) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+
+
+def test_disconnect_and_reconnect_by_itself(tmp_path: Path) -> None:
+    link = tmp_path / "lms"
+    proc = _start_emulator(link)
+    drv = SickDriver(DriverConfig(port=str(link), baud=500000, reconnect_s=0.2))
+    stop = threading.Event()
+    count = [0]
+    th = threading.Thread(target=drv.run, args=(stop, lambda ev: count.__setitem__(0, count[0] + 1)),
+                          daemon=True)
+    th.start()
+    try:
+        _wait(lambda: drv.connected and count[0] > 10, 20, "streaming from the first emulator")
+        _end(proc)
+        assert proc.returncode == 0
+        _wait(lambda: drv.state == "disconnected", 5, "the driver to report disconnected")
+        assert not link.exists()
+        before = count[0]
+        proc = _start_emulator(link)
+        _wait(lambda: drv.connected and count[0] > before + 10, 20, "streaming again")
+        assert drv.stats.connects == 2 and drv.stats.disconnects == 1
+    finally:
+        stop.set()
+        th.join(10)
+        _end(proc)
+    assert not th.is_alive()
