@@ -116,25 +116,54 @@ def _hypotheses(x: np.ndarray, t: np.ndarray, p: RansacParams, rng: np.random.Ge
     s = min(p.sample_size or k, x.size)
     if p.n_hypotheses == 0:
         return np.zeros((0, 3))
-    # Random keys + argpartition draw every subset without replacement in one call.
-    idx = np.argpartition(rng.random((p.n_hypotheses, x.size)), s - 1, axis=1)[:, :s]
+    idx = _distinct_indices(rng, x.size, p.n_hypotheses, s)
     ts, xs = t[idx], x[idx]
-    design = np.stack([ts**j for j in range(p.order, -1, -1)], axis=-1)  # (h, s, k)
-    normal = np.einsum("hsi,hsj->hij", design, design)
-    rhs = np.einsum("hsi,hs->hi", design, xs)
-    ok = np.abs(np.linalg.det(normal)) > 1e-10
-    normal[~ok] = np.eye(k)
-    sol = np.linalg.solve(normal[ok], rhs[ok][..., None])[..., 0]
-    full = np.zeros((sol.shape[0], 3))
-    full[:, 3 - k:] = sol
-    return full
+    full = np.zeros((p.n_hypotheses, 3))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if s == k:  # the minimal sample: Newton's divided differences, elementwise
+            f01 = (xs[:, 1] - xs[:, 0]) / (ts[:, 1] - ts[:, 0])
+            if k == 2:
+                full[:, 1], full[:, 2] = f01, xs[:, 0] - f01 * ts[:, 0]
+            else:
+                f12 = (xs[:, 2] - xs[:, 1]) / (ts[:, 2] - ts[:, 1])
+                a = (f12 - f01) / (ts[:, 2] - ts[:, 0])
+                full[:, 0] = a
+                full[:, 1] = f01 - a * (ts[:, 0] + ts[:, 1])
+                full[:, 2] = xs[:, 0] - f01 * ts[:, 0] + a * ts[:, 0] * ts[:, 1]
+        else:  # least squares on a larger sample: batched normal equations
+            design = np.stack([ts**j for j in range(p.order, -1, -1)], axis=-1)  # (h, s, k)
+            normal = design.transpose(0, 2, 1) @ design
+            rhs = (design.transpose(0, 2, 1) @ xs[..., None])[..., 0]
+            ok = np.abs(np.linalg.det(normal)) > 1e-10
+            normal[~ok] = np.eye(k)
+            full[:, 3 - k:] = np.linalg.solve(normal, rhs[..., None])[..., 0]
+            full[~ok] = np.nan
+    return full[np.all(np.isfinite(full), axis=1)]
+
+
+def _distinct_indices(rng: np.random.Generator, n: int, rows: int, s: int) -> np.ndarray:
+    """`(rows, s)` indices into n points, distinct within each row, uniformly drawn.
+
+    Draw the j-th index from n - j values, then step it over the ones already taken (in
+    ascending order), the classic way to sample without replacement with no rejection loop.
+    """
+    taken = np.empty((rows, 0), dtype=np.int64)
+    for j in range(s):
+        new = rng.integers(0, n - j, rows)
+        for col in np.sort(taken, axis=1).T:  # ascending: each step can expose the next one
+            new += new >= col
+        taken = np.column_stack([taken, new])
+    return taken
 
 
 def _score(cand: np.ndarray, powers: np.ndarray, x: np.ndarray, cutoff: np.ndarray):
     """Inlier counts, inlier sums of squared X distances and inlier masks (A4 steps 2-3)."""
-    res = np.abs(x[None, :] - cand @ powers.T)
-    mask = res < cutoff[None, :]
-    return mask.sum(axis=1), np.where(mask, res * res, 0.0).sum(axis=1), mask
+    res = cand @ powers.T
+    np.subtract(x, res, out=res)
+    np.abs(res, out=res)
+    mask = res < cutoff
+    res *= mask
+    return np.count_nonzero(mask, axis=1), np.einsum("ij,ij->i", res, res), mask
 
 
 def _distinct(cand: np.ndarray, order: np.ndarray, p: RansacParams, mid: float, half: float) -> list[int]:

@@ -46,7 +46,8 @@ def test_points_to_yaml_with_residuals_and_grid(tmp_path):
     assert (grid != 90).any()  # grid points were drawn
     # Grid only, from the saved file.
     proc = _run("camera", "--calibration", str(out), "--grid-image", str(image), "-o", str(tmp_path / "g.png"))
-    assert proc.returncode == 0, proc.stderr and (tmp_path / "g.png").is_file()
+    assert proc.returncode == 0, proc.stderr
+    assert cv2.imread(str(tmp_path / "g.png")).shape == (480, 640, 3)
 
 
 def test_bad_input_names_file_line_and_value_without_traceback(tmp_path):

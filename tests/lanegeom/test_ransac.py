@@ -78,3 +78,15 @@ def test_cutoff_interpolates_and_clamps_and_too_few_points():
     y = np.array([5.0, 10.0, 20.0])
     r = ransac_fit(np.polyval(TRUE, y), y, p, np.random.default_rng(0))
     assert r[0].inliers == 3 and np.allclose(r[0].coeffs, TRUE)
+
+
+def test_subsets_are_distinct_and_uniform_and_larger_samples_work():
+    from modules.lanegeom.ransac import _distinct_indices
+
+    idx = _distinct_indices(np.random.default_rng(0), 10, 20000, 4)
+    assert all(len(set(row)) == 4 for row in idx[:2000])
+    counts = np.bincount(idx.ravel(), minlength=10)
+    assert np.abs(counts / counts.mean() - 1).max() < 0.05  # each point equally likely
+    x, y, _ = _planted(9)
+    best = ransac_fit(x, y, RansacParams(sample_size=6, cutoff_min=0.1, cutoff_max=0.2), np.random.default_rng(0))[0]
+    assert _max_error(best.coeffs) < 0.15
