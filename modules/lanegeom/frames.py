@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from modules.lanegeom.pose import PoseChange
 from topics.messages.vehicle import PhysicalState
 
 WGS84_A = 6378137.0  # m, semi-major axis
@@ -110,3 +111,10 @@ def world_to_local(state: PhysicalState, lat_deg: np.ndarray, lon_deg: np.ndarra
 def local_to_world(state: PhysicalState, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Latitude and longitude (deg) of local points seen from `state` (Appendix C)."""
     return LocalFrame.from_state(state).to_world(xy)
+
+
+def pose_change(old: PhysicalState, new: PhysicalState) -> PoseChange:
+    """Where the vehicle is at `new`, in its local frame at `old` (for 8.2.2 and 9.2 step 1)."""
+    xy = LocalFrame.from_state(old).to_local([new.latitude], [new.longitude])[0]
+    dh = _wrap_deg(np.asarray(new.heading - old.heading))
+    return PoseChange(dx=float(xy[0]), dy=float(xy[1]), dheading=float(np.radians(dh)))

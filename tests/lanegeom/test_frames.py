@@ -48,3 +48,17 @@ def test_heading_and_axes_follow_appendix_c():
     f = LocalFrame(41.5, -81.6, 30.0)
     assert f.heading_to_local(np.array(45.0)) == pytest.approx(15.0)
     assert f.heading_to_world(np.array(-40.0)) == pytest.approx(-10.0)
+
+
+def test_pose_change_between_two_states_moves_a_world_point_consistently():
+    from modules.lanegeom.frames import pose_change
+    from modules.lanegeom.pose import apply_to_points
+
+    old = PhysicalState(stamp=0, latitude=41.5, longitude=-81.6, heading=350.0)
+    lat, lon = local_to_world(old, np.array([[0.4, 12.0]]))
+    new = PhysicalState(stamp=1, latitude=float(lat[0]), longitude=float(lon[0]), heading=5.0)
+    ch = pose_change(old, new)
+    assert (ch.dx, ch.dy) == pytest.approx((0.4, 12.0), abs=1e-6) and np.degrees(ch.dheading) == pytest.approx(15.0)
+    # A world landmark seen from both states lands where the pose change puts it.
+    la, lo = local_to_world(old, np.array([[3.0, 40.0]]))
+    assert np.allclose(apply_to_points(ch, np.array([[3.0, 40.0]])), world_to_local(new, la, lo), atol=1e-3)
