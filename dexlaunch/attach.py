@@ -85,11 +85,18 @@ class Attach:
         proc = subprocess.Popen(module_argv(self.spec, 0, self.params, python),
                                 env=module_env(self.spec, bus_cfg),
                                 preexec_fn=death_signal_preexec(os.getpid()))
-        old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # the module handles Ctrl-C
+        def forward(sig: int, _frame: object) -> None:
+            # The module shuts itself down on SIGINT/SIGTERM; a terminal's Ctrl-C reaches it
+            # directly too, and a second SIGINT is harmless.
+            if proc.poll() is None:
+                proc.send_signal(sig)
+
+        old = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             return proc.wait()
         finally:
-            signal.signal(signal.SIGINT, old)
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()

@@ -1,0 +1,65 @@
+"""`dexlaunch attach`: the attached copy takes the slot, never alongside the owner's copy,
+and the owner's copy comes back when it ends."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import psutil
+
+from tests.conftest import REPO, free_port
+from tests.launch.helpers import PY, LauncherProc, running, wait_until, write_manifest
+from topics.bus import Bus, BusConfig
+from topics.runtime import alive_key
+
+
+def test_attach_takes_over_the_slot_and_hands_it_back(tmp_path: Path) -> None:
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "att.yaml", "att", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
+         "params": {"rate_hz": 20, "offset": 1.0}}])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    bus = Bus(BusConfig(connect=[ep]))
+    events: list[str] = []
+    lock = threading.Lock()
+
+    def on_alive(sample) -> None:
+        with lock:
+            events.append(str(sample.kind))
+
+    bus.session.liveliness().declare_subscriber(alive_key("pc", "tick"), on_alive, history=True)
+    lines = bus.latest("dex/detect/ticker/lines", timeout=0.5)
+    att = None
+    try:
+        assert la.wait_line("pc/tick: running", 20), la.text()
+        own = la.started()["tick"][0]
+        assert wait_until(lambda: (m := lines.get()) and m.fits[0].c == 1.0, 10)
+        att = subprocess.Popen([PY, "-m", "dexlaunch", "attach", str(man), "tick",
+                                "--param", "offset=100"], cwd=REPO, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+        assert wait_until(lambda: (m := lines.get()) and m.fits[0].c == 100.0, 20), la.text()
+        assert not running(own)
+        children = psutil.Process(att.pid).children()
+        assert len(children) == 1
+        time.sleep(0.5)
+        assert la.started()["tick"] == [own], "the launcher restarted its copy while attached"
+
+        att.send_signal(signal.SIGINT)  # Ctrl-C in the attached terminal
+        assert att.wait(timeout=15) == 0
+        assert wait_until(lambda: (m := lines.get()) and m.fits[0].c == 1.0, 20), la.text()
+        assert len(la.started()["tick"]) == 2
+        with lock:
+            kinds = ["PUT" if "PUT" in k else "DELETE" for k in events]
+        # Owner, attached, owner again, and never two tokens at once.
+        assert kinds[:5] == ["PUT", "DELETE", "PUT", "DELETE", "PUT"], kinds
+        assert la.stop(signal.SIGINT) == 0, la.text()
+    finally:
+        if att is not None and att.poll() is None:
+            att.kill()
+            att.wait(timeout=5)
+        bus.close()
+        la.close()
