@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from modules.lanegeom.rotation import Mount
+from topics.messages.sensors import LidarScan
 
 
 @dataclass(slots=True)
@@ -37,6 +38,10 @@ class LidarCalibration:
         theta = np.radians(start_angle + resolution * np.arange(r.size))
         scanner = np.column_stack([r * np.cos(theta), r * np.sin(theta), np.zeros_like(r)])
         return scanner @ self.mount.body_to_vehicle().T + self.mount.position
+
+    def scan_message_to_local(self, scan: LidarScan) -> np.ndarray:
+        """`(181, 3)` local points of a bus scan; invalid beams (NaN ranges) stay NaN."""
+        return self.scan_to_local(scan.ranges, scan.start_angle, scan.resolution)
 
 
 def pitch_to_meet_ground(height: float, distance: float) -> float:

@@ -36,3 +36,15 @@ def test_yaw_roll_and_translation():
     assert np.isnan(level.scan_to_local(np.array([np.nan, 5.0]))[0]).all()
     t = level.transform()
     assert np.allclose((t @ np.array([0.0, 10.0, 0.0, 1.0]))[:3], pts[90])
+
+
+def test_scan_message_uses_its_own_angles():
+    from topics.messages.sensors import LidarScan
+
+    ranges = np.full(181, 8.0, np.float32)
+    ranges[3] = np.nan
+    msg = LidarScan(stamp=1, ranges=ranges, flags=np.where(np.isnan(ranges), 0x1FFF, 0).astype(np.uint16),
+                    reflectivity=np.zeros(181, np.uint8), start_angle=40.0, resolution=0.5)
+    cal = LidarCalibration("road", Mount(z=1.0))
+    pts = cal.scan_message_to_local(msg)
+    assert np.isnan(pts[3]).all() and np.allclose(pts[100], [0.0, 8.0, 1.0], atol=1e-6)  # 40 + 100*0.5 = 90
