@@ -194,27 +194,17 @@ class World:
         p = p + right * st.lateral
         return float(p[0]), float(p[1]), float((h + st.heading_error) % 360.0)
 
-    def road_distance(self, points: NDArray[np.float64], near: NDArray[np.float64] | None = None,
-                      radius: float = 60.0) -> NDArray[np.float64]:
-        """Signed distance of points to the road edge, m: negative on the road, + outside.
+    def road_near(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> RoadPatch:
+        """The lane segments that matter for points inside the box [lo, hi] (east, north)."""
+        reach = float(self._hb.max()) + 0.5
+        a, b = self._a, self._b
+        keep = ~((np.minimum(a, b) > hi + reach).any(axis=1) | (np.maximum(a, b) < lo - reach).any(axis=1))
+        return RoadPatch(a[keep], b[keep], self._ha[keep], self._hb[keep])
 
-        Exact outside the road (min over lanes of distance to the centreline minus half width);
-        `near`/`radius` restrict the lanes considered to those passing near a point (speed).
-        """
+    def road_distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Signed distance of points to the road edge, m: negative on the road, + outside."""
         pts = np.asarray(points, float).reshape(-1, 2)
-        a, b, ha, hb = self._a, self._b, self._ha, self._hb
-        if near is not None:
-            keep = np.linalg.norm(a - np.asarray(near, float), axis=1) < radius
-            if not keep.any():
-                return np.full(len(pts), np.inf)
-            a, b, ha, hb = a[keep], b[keep], ha[keep], hb[keep]
-        ab = b - a
-        l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
-        rel = pts[:, None, :] - a[None, :, :]
-        t = np.clip(np.einsum("kij,ij->ki", rel, ab) / l2, 0.0, 1.0)
-        foot = a[None] + t[..., None] * ab[None]
-        d = np.linalg.norm(pts[:, None, :] - foot, axis=2) - (ha + t * (hb - ha))[None]
-        return d.min(axis=1)
+        return self.road_near(pts.min(axis=0), pts.max(axis=0)).distance(pts)
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(min, max) east/north of the true lanes near the route."""
@@ -224,6 +214,33 @@ class World:
     def to_latlon(self, en: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         en = np.asarray(en, float).reshape(-1, 2)
         return self.frame.to_latlon(en[:, 0], en[:, 1])
+
+
+@dataclass(frozen=True)
+class RoadPatch:
+    """Lane centreline segments with half widths; `distance` is the signed distance to the road.
+
+    Exact outside the road (the min over lanes of distance to the centreline minus half the
+    width); on the road it is negative (its magnitude is only a bound there).
+    """
+
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    ha: NDArray[np.float64]
+    hb: NDArray[np.float64]
+
+    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        pts = np.asarray(points, float).reshape(-1, 2)
+        if len(self.a) == 0:
+            return np.full(len(pts), np.inf)
+        ab = self.b - self.a
+        l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+        rel = pts[:, None, :] - self.a[None, :, :]
+        t = np.clip(np.einsum("kij,ij->ki", rel, ab) / l2, 0.0, 1.0)
+        dx = rel[..., 0] - t * ab[:, 0]
+        dy = rel[..., 1] - t * ab[:, 1]
+        d = np.sqrt(dx * dx + dy * dy) - (self.ha + t * (self.hb - self.ha))
+        return d.min(axis=1)
 
 
 def _inside(lane: TrueLane, pts: NDArray[np.float64]) -> NDArray[np.bool_]:
