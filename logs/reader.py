@@ -159,6 +159,7 @@ class LogReader:
             c = scan(self._f, self.size)
         self.contents = c
         self.damage = c.damage
+        self.chunks_read = 0  # chunks decompressed by messages(): what a seek cost
 
     @property
     def indexed(self) -> bool:
@@ -202,6 +203,7 @@ class LogReader:
         i = 0
         while i < len(refs) or heap:
             while i < len(refs) and (not heap or refs[i].start <= heap[0][0]):
+                self.chunks_read += 1
                 try:
                     records = breakup_chunk(_read_chunk(self._f, refs[i]), validate_crc=True)
                 except READ_ERRORS as exc:
