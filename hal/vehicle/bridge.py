@@ -1,0 +1,70 @@
+"""VehicleBridge: the bus end of the UDP vehicle link (thesis 5.1, 5.2.2).
+
+Every message on dex/vehicle/breadcrumbs goes out as one breadcrumbs datagram to the Vehicle
+Controller; every physical-state datagram from it is published on dex/vehicle/state. Only the
+configured peers are heard; malformed, oversized, unknown-version and unknown-type datagrams
+are dropped and counted (the counts are in the module's status message every second).
+
+Run: python -m topics.runtime hal.vehicle.bridge:VehicleBridge --params
+     '{"listen": "127.0.0.1:47001", "controller": "127.0.0.1:47000"}'
+"""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field, field_validator
+
+from hal.vehicle.convert import breadcrumbs_to_wire, state_from_wire
+from hal.vehicle.link import Link, Received, parse_addr
+from hal.vehicle.protocol import MsgType, encode_breadcrumbs
+from topics.messages import Breadcrumbs
+from topics.runtime import Module
+
+
+class BridgeParams(BaseModel):
+    model_config = {"extra": "forbid"}
+
+    listen: str = Field("127.0.0.1:47001", description="host:port the physical state arrives on")
+    controller: str = Field("127.0.0.1:47000", description="host:port of the vehicle controller")
+    peers: list[str] = Field(default_factory=list, description="accepted senders; default: controller")
+
+    @field_validator("listen", "controller")
+    @classmethod
+    def _addr(cls, v: str) -> str:
+        parse_addr(v)  # raises ValueError naming the bad address
+        return v
+
+
+class VehicleBridge(Module):
+    Params = BridgeParams
+
+    async def setup(self) -> None:
+        p: BridgeParams = self.params
+        controller = parse_addr(p.controller)
+        peers = [parse_addr(a) for a in p.peers] or [controller]
+        self.unsendable = 0
+        self.state_out = self.output("dex/vehicle/state")
+        self.link = Link(parse_addr(p.listen), controller, peers, [MsgType.STATE], self._on_state)
+        await self.link.open()
+        self.on("dex/vehicle/breadcrumbs", self._on_breadcrumbs)
+        self.every(1.0, self._report)
+
+    def _on_breadcrumbs(self, msg: Breadcrumbs) -> None:
+        try:
+            data = encode_breadcrumbs(breadcrumbs_to_wire(msg), self.link.next_sequence())
+        except ValueError as exc:  # e.g. an empty or over-long trail: not sendable as one datagram
+            self.unsendable += 1
+            self.message = f"breadcrumbs not sent: {exc}"
+            return
+        self.link.send_bytes(data)
+
+    def _on_state(self, got: Received) -> None:
+        self.state_out.put(state_from_wire(got.message, source=self.name))
+
+    def _report(self) -> None:
+        s = self.link.stats
+        dropped = ", ".join(f"{k} {v}" for k, v in s.dropped.items() if v) or "none"
+        self.message = (f"sent {s.sent}, received {s.received}, lost {s.lost}, dropped: {dropped}"
+                        + (f", unsendable {self.unsendable}" if self.unsendable else ""))
+
+    async def teardown(self) -> None:
+        self.link.close()
