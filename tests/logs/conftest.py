@@ -93,3 +93,76 @@ def synthetic_log(path: Path, seconds: float = 10.0, hz: float = 50.0, **kw) -> 
         if i % 5 == 0 and not (0.4 * n <= i < 0.48 * n):
             items.append(("dex/tracker/context", t + 1, RoadContext(stamp=t, lane_width=3.0 + i / n)))
     return write_log(path, items, **kw)
+
+
+class Publisher:
+    """tests/logs/publisher.py as a real process."""
+
+    def __init__(self, kind: str, ep: str, count: int, rate: float, key: str = "") -> None:
+        argv = [sys.executable, "-m", "tests.logs.publisher", kind, "--connect", ep,
+                "--count", str(count), "--rate", str(rate)]
+        if key:
+            argv += ["--key", key]
+        self.proc = subprocess.Popen(argv, cwd=REPO, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, bufsize=1)
+
+    def expect(self, word: str, timeout: float = 20.0) -> None:
+        assert self.proc.stdout is not None
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            line = self.proc.stdout.readline()
+            if line.strip() == word:
+                return
+            if not line and self.proc.poll() is not None:
+                raise AssertionError(f"publisher exited ({self.proc.returncode}) before {word!r}")
+        raise AssertionError(f"publisher did not say {word!r} within {timeout} s")
+
+    def send(self, word: str) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(word + "\n")
+        self.proc.stdin.flush()
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                self.send("quit")
+                self.proc.wait(timeout=5)
+            except (BrokenPipeError, subprocess.TimeoutExpired):
+                self.proc.kill()
+                self.proc.wait(timeout=5)
+
+
+@pytest.fixture
+def publishers() -> Iterator[Callable[..., Publisher]]:
+    made: list[Publisher] = []
+
+    def make(*args, **kw) -> Publisher:
+        p = Publisher(*args, **kw)
+        made.append(p)
+        return p
+
+    yield make
+    for p in made:
+        p.close()
+
+
+class Statuses(list):
+    """ModuleStatus messages of modules whose name starts with `prefix`, as they arrive."""
+
+    def __init__(self, bus, prefix: str) -> None:
+        super().__init__()
+        self.prefix = prefix
+        self.sub = bus.session.declare_subscriber("dex/status/*", self._on)
+
+    def _on(self, sample) -> None:
+        from topics.messages import ModuleStatus
+
+        try:
+            msg = codec.decode(ModuleStatus, sample.payload.to_bytes())
+        except codec.DecodeError:
+            return
+        if msg.module.startswith(self.prefix):
+            self.append(msg)
+
+    def modules(self) -> set[str]:
+        return {m.module for m in self}

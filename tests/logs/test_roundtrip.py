@@ -1,0 +1,72 @@
+"""Record from two processes, play back, receive the same payloads in order and in time."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from logs.payload import from_sample
+from logs.reader import LogReader
+from tests.logs.conftest import DEX, Statuses, wait_until
+
+TOPICS = ("dex/detect/peer/lines", "dex/camera/test/frame")
+
+
+def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: Path) -> None:
+    bus, ep = hub
+    statuses = Statuses(bus, "record-")
+    out = tmp_path / "run.mcap"
+    rec = procs([*DEX, "record", "-o", str(out), "--connect", ep, "--chunk-size", "1"])
+    lines = publishers("lines", ep, 150, 100.0)
+    frames = publishers("frames", ep, 20, 15.0)
+    lines.expect("ready")
+    frames.expect("ready")
+    assert wait_until(lambda: len(statuses) >= 1, 20), "the recorder never reported"
+    time.sleep(0.5)  # let the publishers find the recorder's subscription
+    lines.send("go")
+    frames.send("go")
+    lines.expect("done")
+    frames.expect("done")
+    time.sleep(0.3)
+    rec.proc.send_signal(signal.SIGINT)
+    code, stdout, stderr = rec.finish(30)
+    assert code == 0, stderr
+    assert "0 dropped" in stdout
+
+    with LogReader(str(out)) as r:
+        assert r.damage is None
+        recorded = [(m.topic, m.log_time, m.data) for m in r.messages(keep=TOPICS.__contains__)]
+    assert sum(t == TOPICS[0] for t, _, _ in recorded) == 150
+    assert sum(t == TOPICS[1] for t, _, _ in recorded) == 20
+
+    got: list[tuple[float, str, bytes]] = []
+    lock = threading.Lock()
+
+    def on(sample) -> None:
+        att = sample.attachment
+        data, _schema, _stamp = from_sample(sample.payload.to_bytes(),
+                                            None if att is None else att.to_bytes())
+        with lock:
+            got.append((time.monotonic(), str(sample.key_expr), data))
+
+    subs = [bus.session.declare_subscriber(t, on) for t in TOPICS]
+    play = procs([*DEX, "play", str(out), "--connect", ep, "--topics", *TOPICS, "--delay", "1"])
+    code, stdout, stderr = play.finish(60)
+    for s in subs:
+        s.undeclare()
+    assert code == 0, stderr
+    assert "Traceback" not in stderr
+    assert wait_until(lambda: len(got) >= len(recorded), 5)
+    assert [(t, d) for _, t, d in got] == [(t, d) for t, _, d in recorded]
+    played = np.diff([w for w, _, _ in got])
+    original = np.diff([t for _, t, _ in recorded]) / 1e9
+    err = np.abs(played - original)
+    p95 = float(np.percentile(err, 95))
+    print(f"inter-message timing error p95 {p95 * 1e3:.2f} ms, max {err.max() * 1e3:.2f} ms",
+          file=sys.stderr)
+    assert p95 < 0.005
