@@ -126,6 +126,8 @@ def _camera(args: argparse.Namespace) -> int:
         if not args.grid_image:
             raise UserError("--calibration needs --grid-image")
         cal = _load_camera(args.calibration, load_calibration)
+        if cal.ground_from_image is None:
+            raise UserError(f"{args.calibration}: has no ground_from_image to draw a grid with")
         _write_grid(cal, args.grid_image, out)
         print(json.dumps({"grid_image": str(out)}))
         return 0
@@ -134,6 +136,8 @@ def _camera(args: argparse.Namespace) -> int:
 
     k = dist = None
     size = _parse_pair(args.size, "--size") if args.size else None
+    if args.intrinsics and args.chessboard:
+        raise UserError("choose one source of intrinsics: --chessboard or --intrinsics")
     if args.intrinsics:
         base = _load_camera(args.intrinsics, load_calibration)
         if base.camera_matrix is None:
@@ -157,7 +161,9 @@ def _camera(args: argparse.Namespace) -> int:
     elif args.lane_frame:
         cal = _from_lanes(args.lane_frame, k, dist, size, args.lane_width, cal_id)
     else:  # intrinsics only: no ground mapping yet
-        cal = CameraCalibration(cal_id, size, _identity(), k, dist, notes="intrinsics only: ground_from_image is a placeholder")
+        cal = CameraCalibration(cal_id, size, None, k, dist, notes="intrinsics only: no ground homography yet")
+    if args.grid_image and cal.ground_from_image is None:
+        raise UserError("--grid-image needs a ground source: --points or --lane-frame")
     report["residuals"] = cal.residuals
     save_calibration(cal, out)
     report["calibration"] = str(out)
@@ -167,12 +173,6 @@ def _camera(args: argparse.Namespace) -> int:
         report["grid_image"] = str(grid_out)
     print(json.dumps(report, indent=2))
     return 0
-
-
-def _identity():
-    import numpy as np
-
-    return np.eye(3)
 
 
 def _load_camera(path: str, load):

@@ -3,7 +3,7 @@
     calibration_id: front_center
     kind: camera                 # or lidar
     image_size: [640, 480]       # camera only
-    ground_from_image: [[...], [...], [...]]   # undistorted pixel -> local ground, camera only
+    ground_from_image: [[...], [...], [...]]   # undistorted pixel -> local ground; absent = intrinsics only
     camera_matrix: [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]   # optional
     distortion: [k1, k2, p1, p2, k3]                        # optional
     mount: {x: 0, y: 2.0, z: 1.5, pitch: -8, roll: 0, yaw: 0}   # m, deg; required for lidar
@@ -43,7 +43,8 @@ def dump_calibration(cal: CameraCalibration | LidarCalibration) -> str:
     else:
         doc["kind"] = "camera"
         doc["image_size"] = [int(cal.size[0]), int(cal.size[1])]
-        doc["ground_from_image"] = _matrix(cal.ground_from_image)
+        if cal.ground_from_image is not None:
+            doc["ground_from_image"] = _matrix(cal.ground_from_image)
         if cal.camera_matrix is not None:
             doc["camera_matrix"] = _matrix(cal.camera_matrix)
         if cal.distortion is not None:
@@ -89,8 +90,8 @@ def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | 
     size = reader.array("image_size", (2,))
     if np.any(size <= 0):
         raise CalibrationError(f"{name}:{reader.line('image_size')}: image_size must be positive, got {size.tolist()}")
-    h = reader.array("ground_from_image", (3, 3))
-    if abs(np.linalg.det(h)) < 1e-300:
+    h = reader.array("ground_from_image", (3, 3), required=False)
+    if h is not None and abs(np.linalg.det(h)) < 1e-300:
         raise CalibrationError(f"{name}:{reader.line('ground_from_image')}: ground_from_image is singular")
     k = reader.array("camera_matrix", (3, 3), required=False)
     dist = reader.array("distortion", None, required=False)

@@ -87,13 +87,14 @@ class PinholeCamera:
 class CameraCalibration:
     """A camera's image <-> local ground mapping (Appendix B).
 
-    `ground_from_image` maps undistorted pixels [i, j, 1] to ground [x, y, 1] (up to scale).
+    `ground_from_image` maps undistorted pixels [i, j, 1] to ground [x, y, 1] (up to scale); it
+    is None for an intrinsics-only calibration (chessboards, no ground yet).
     Without `camera_matrix` / `distortion`, pixels are taken as undistorted.
     """
 
     calibration_id: str
     size: tuple[int, int]
-    ground_from_image: np.ndarray
+    ground_from_image: np.ndarray | None
     camera_matrix: np.ndarray | None = None
     distortion: np.ndarray | None = None
     mount: Mount | None = None
@@ -102,7 +103,12 @@ class CameraCalibration:
 
     @property
     def image_from_ground(self) -> np.ndarray:
-        return np.linalg.inv(self.ground_from_image)
+        return np.linalg.inv(self._ground())
+
+    def _ground(self) -> np.ndarray:
+        if self.ground_from_image is None:
+            raise ValueError(f"calibration {self.calibration_id!r} has no ground homography (intrinsics only)")
+        return self.ground_from_image
 
     @property
     def distorted(self) -> bool:
@@ -148,7 +154,7 @@ class CameraCalibration:
         pts = np.asarray(ij, dtype=float).reshape(-1, 2)
         if not undistorted:
             pts = self.undistort_pixels(pts)
-        return _apply_homography(self.ground_from_image, pts)
+        return _apply_homography(self._ground(), pts)
 
     def ground_to_image(self, xy: np.ndarray, undistorted: bool = False) -> np.ndarray:
         """`(n, 2)` ground (x, y) m -> `(n, 2)` pixels; NaN behind the camera."""

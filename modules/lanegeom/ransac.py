@@ -79,7 +79,7 @@ def ransac_fit(
     y = np.asarray(y, dtype=float).ravel()
     k = p.order + 1
     seeds_y = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
-    if x.size < k and not len(seeds_y):
+    if x.size == 0 or (x.size < k and not len(seeds_y)):
         return []
     # Work in t = (y - mid)/half in [-1, 1] so the batched normal equations stay well conditioned.
     mid = 0.5 * (y.max() + y.min())

@@ -50,3 +50,14 @@ def test_errors_name_file_line_and_value(text, message):
 def test_missing_file(tmp_path):
     with pytest.raises(CalibrationError, match="nope.yaml: cannot read"):
         load_calibration(tmp_path / "nope.yaml")
+
+
+def test_intrinsics_only_calibration_has_no_ground(tmp_path):
+    from modules.lanegeom.camera import CameraCalibration
+
+    cal = CameraCalibration("cam", (1280, 720), None, np.diag([1000.0, 1000.0, 1.0]), np.zeros(5))
+    save_calibration(cal, tmp_path / "k.yaml")
+    back = load_calibration(tmp_path / "k.yaml")
+    assert back.ground_from_image is None and np.allclose(back.camera_matrix, cal.camera_matrix)
+    with pytest.raises(ValueError, match="no ground homography"):
+        back.image_to_ground(np.array([[10.0, 700.0]]))
