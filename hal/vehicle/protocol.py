@@ -126,7 +126,7 @@ def decode_frame(data: bytes) -> Frame:
 
 
 # -- field validation -------------------------------------------------------------------------
-def _get(body: dict[str, Any], key: str, kind: type | tuple[type, ...], default: Any = ...) -> Any:
+def get_field(body: dict[str, Any], key: str, kind: type | tuple[type, ...], default: Any = ...) -> Any:
     if key not in body:
         if default is ...:
             raise ProtocolError("malformed", f"missing field {key!r}")
@@ -139,22 +139,22 @@ def _get(body: dict[str, Any], key: str, kind: type | tuple[type, ...], default:
     return value
 
 
-def _num(body: dict[str, Any], key: str, lo: float = -math.inf, hi: float = math.inf, default: Any = ...) -> float:
-    value = float(_get(body, key, (int, float), default))
+def num_field(body: dict[str, Any], key: str, lo: float = -math.inf, hi: float = math.inf, default: Any = ...) -> float:
+    value = float(get_field(body, key, (int, float), default))
     if not math.isfinite(value) or not lo <= value <= hi:
         raise ProtocolError("malformed", f"field {key!r} = {value} is outside {lo}..{hi}")
     return value
 
 
-def _int(body: dict[str, Any], key: str, default: Any = ...) -> int:
-    value = _get(body, key, int, default)
+def int_field(body: dict[str, Any], key: str, default: Any = ...) -> int:
+    value = get_field(body, key, int, default)
     if not 0 <= value < 2**63:
         raise ProtocolError("malformed", f"field {key!r} = {value} is out of range")
     return int(value)
 
 
-def _array(body: dict[str, Any], key: str) -> NDArray[np.float64]:
-    raw = _get(body, key, bytes)
+def array_field(body: dict[str, Any], key: str) -> NDArray[np.float64]:
+    raw = get_field(body, key, bytes)
     if len(raw) % 8:
         raise ProtocolError("malformed", f"field {key!r} is {len(raw)} bytes, not whole float64s")
     arr = np.frombuffer(raw, dtype="<f8").astype(np.float64)
@@ -163,7 +163,7 @@ def _array(body: dict[str, Any], key: str) -> NDArray[np.float64]:
     return arr
 
 
-def _pack_array(a: NDArray[np.float64]) -> bytes:
+def pack_array(a: NDArray[np.float64]) -> bytes:
     return np.ascontiguousarray(a, dtype="<f8").tobytes()
 
 
@@ -173,14 +173,14 @@ def encode_breadcrumbs(msg: WireBreadcrumbs, sequence: int) -> bytes:
     if not 1 <= n <= MAX_POINTS or len(msg.longitude) != n or len(msg.speed_limit) != n:
         raise ValueError(f"breadcrumbs need 1..{MAX_POINTS} points with equal lat/lon/speed lengths")
     return encode_frame(MsgType.BREADCRUMBS, sequence, {
-        "stamp": int(msg.stamp), "lat": _pack_array(msg.latitude), "lon": _pack_array(msg.longitude),
-        "speed": _pack_array(msg.speed_limit), "lane_width": float(msg.lane_width),
+        "stamp": int(msg.stamp), "lat": pack_array(msg.latitude), "lon": pack_array(msg.longitude),
+        "speed": pack_array(msg.speed_limit), "lane_width": float(msg.lane_width),
         "segment": int(msg.segment_id), "lane": int(msg.lane_id), "path": int(msg.path_id),
     })
 
 
 def breadcrumbs_from_body(body: dict[str, Any]) -> WireBreadcrumbs:
-    lat, lon, speed = _array(body, "lat"), _array(body, "lon"), _array(body, "speed")
+    lat, lon, speed = array_field(body, "lat"), array_field(body, "lon"), array_field(body, "speed")
     n = len(lat)
     if not 1 <= n <= MAX_POINTS:
         raise ProtocolError("malformed", f"{n} points; a trail has 1..{MAX_POINTS}")
@@ -191,9 +191,9 @@ def breadcrumbs_from_body(body: dict[str, Any]) -> WireBreadcrumbs:
     if np.any(speed < 0):
         raise ProtocolError("malformed", "negative speed limit")
     return WireBreadcrumbs(
-        stamp=_int(body, "stamp"), latitude=lat, longitude=lon, speed_limit=speed,
-        lane_width=_num(body, "lane_width", 0.1, 100.0), segment_id=_int(body, "segment", 0),
-        lane_id=_int(body, "lane", 0), path_id=_int(body, "path", 0),
+        stamp=int_field(body, "stamp"), latitude=lat, longitude=lon, speed_limit=speed,
+        lane_width=num_field(body, "lane_width", 0.1, 100.0), segment_id=int_field(body, "segment", 0),
+        lane_id=int_field(body, "lane", 0), path_id=int_field(body, "path", 0),
     )
 
 
@@ -216,10 +216,10 @@ def encode_state(msg: WireState, sequence: int) -> bytes:
 
 
 def state_from_body(body: dict[str, Any]) -> WireState:
-    values: dict[str, Any] = {"stamp": _int(body, "stamp"), "gps_ok": _get(body, "gps_ok", bool, True)}
+    values: dict[str, Any] = {"stamp": int_field(body, "stamp"), "gps_ok": get_field(body, "gps_ok", bool, True)}
     for key, (attr, lo, hi) in _STATE_FIELDS.items():
         default = ... if key in _STATE_REQUIRED else 0.0
-        values[attr] = _num(body, key, lo, hi, default)
+        values[attr] = num_field(body, key, lo, hi, default)
     return WireState(**values)
 
 
