@@ -11,14 +11,14 @@ speed: 5.0
 seeds: {world: 11, gps: 12, sensors: 13}
 map_error:
   offset: [0.4, -0.3]
-  rotation_deg: 0.8
+  rotation_deg: 1.0
   scale: 1.004
-  warp: {amplitude: 0.9, wavelength: 70}
+  warp: {amplitude: 1.2, wavelength: 70}
 gps:
-  bias: [0.2, -0.1]
-  walk: 0.06
-  noise: 0.08
-  dropouts: [[30.0, 34.0]]
-  poor: [{center: [-40.0, 30.0], radius: 25.0, noise: 0.4, walk: 0.25}]
+  bias: [0.1, -0.05]
+  walk: 0.015
+  noise: 0.04
+  dropouts: [[30.0, 32.0]]
+  poor: [{center: [-40.0, 30.0], radius: 20.0, noise: 0.15, walk: 0.05}]
 lighting: {sun_azimuth: 150, sun_elevation: 35, sky: 235}
 ground: {resolution: 0.04, margin: 20}

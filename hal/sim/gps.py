@@ -59,3 +59,25 @@ class GpsModel:
             self._bias = self._bias + 2.0 * step
             return GpsFix(true_en + self._bias, False, self._bias.copy())
         return GpsFix(true_en + self._bias + white, True, self._bias.copy())
+
+
+class ControllerGps:
+    """This model behind the interface hal.sim.vehicle_controller.ControllerCore expects of its
+    GPS error (`advance(dt)`, `sample()`, `ok`), so the controller reports the scenario's GPS."""
+
+    def __init__(self, model: GpsModel, position) -> None:  # position: () -> true (east, north)
+        self.model, self.position, self.t = model, position, 0.0
+        self.bias = np.zeros(2)
+
+    @property
+    def ok(self) -> bool:
+        return not self.model.dropped(self.t)
+
+    def advance(self, dt: float) -> None:
+        self.t += dt
+
+    def sample(self) -> tuple[NDArray[np.float64], float, bool]:
+        true_en = np.asarray(self.position(), float)
+        fix = self.model.step(self.t, true_en)
+        self.bias = fix.bias
+        return fix.en - true_en, 0.0, fix.ok
