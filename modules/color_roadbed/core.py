@@ -1,0 +1,139 @@
+"""The Color Roadbed Detector's core (thesis 6.2).
+
+On a heavily downsampled image, each row gets a window as wide as the road is expected to
+appear there (road width from the context, through the calibration). The window slides across
+the chosen colour plane to the shift with 1) the largest sum, 2) the smallest sum, or 3) the
+smallest summed |pixel - target|, the target learned from a training line drawn down the image
+along the last reported centreline. The window ends are filtered for consistency and go through
+RANSAC; the lines are always road edges, so they get curb positions.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, Field
+
+from modules.detect_common.frame import plane
+from modules.detect_common.ground import ScaledView
+from modules.detect_common.lines import Consistency, RansacSettings
+from modules.detect_common.result import Detection
+from modules.detect_common.sides import fit_sides
+from modules.lanegeom import CameraCalibration
+from topics.messages.lines import LineKind, LinePosition, RoadContext
+
+
+class ColorRoadbedParams(BaseModel):
+    model_config = {"extra": "forbid"}
+    name: str = Field("color_roadbed", description="detector name (LineFit.source)")
+    plane: Literal["blue", "green", "red", "gray"] = Field("blue", description="colour plane searched")
+    mode: Literal["max", "min", "target"] = Field("target", description="maximise, minimise, or match a learned target")
+    downsample: int = Field(8, ge=1, le=32, description="image size divisor (640x480 -> 80x60)")
+    road_width: float = Field(0.0, ge=0, description="m; 0 = context lane_width * num_lanes, else default_road_width")
+    default_road_width: float = Field(7.2, gt=0, description="m, without a context")
+    near: float = Field(4.0, ge=0, description="m: nearest row used")
+    far: float = Field(30.0, gt=0, description="m: farthest row used")
+    half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
+    min_visible: float = Field(0.5, gt=0, le=1, description="share of a window that must lie inside the image")
+    blur: int = Field(3, ge=0, description="Gaussian low-pass kernel on the small image, px")
+    endpoint_window: int = Field(5, ge=3, description="rows in the running median of endpoint filtering")
+    endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
+    ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.3, cutoff_far=0.6,
+                                                                          min_points=5, count_norm=15))
+    consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
+    seed: int = Field(0, description="random seed of the RANSAC draws")
+
+
+class ColorRoadbed:
+    def __init__(self, params: ColorRoadbedParams | None = None) -> None:
+        self.p = params or ColorRoadbedParams()
+        self.rng = np.random.default_rng(self.p.seed)
+        self.consistency = Consistency(self.p.consistency_weight, 0.5)
+        self.target: float | None = None
+
+    def road_width(self, ctx: RoadContext | None) -> float:
+        if self.p.road_width > 0:
+            return self.p.road_width
+        return ctx.lane_width * ctx.num_lanes if ctx is not None else self.p.default_road_width
+
+    def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
+        p = self.p
+        h0, w0 = bgr.shape[:2]
+        small = cv2.resize(bgr, (max(8, w0 // p.downsample), max(8, h0 // p.downsample)), interpolation=cv2.INTER_AREA)
+        img = plane(small, p.plane)
+        if p.blur >= 3:
+            img = cv2.GaussianBlur(img, (p.blur | 1, p.blur | 1), 0)
+        h, w = img.shape
+        view = ScaledView.of(cal, cal.size, (w, h))
+        centre = _centreline(ctx)
+        rows, cx, wpx = self._rows(view, h, centre, self.road_width(ctx))
+        det = Detection()
+        if rows.size == 0:
+            return det
+        vals = img.astype(np.float32)
+        if p.mode == "target":
+            self.target = self._train(vals, view, centre)
+            vals = np.abs(vals - self.target)
+        left, right = [], []
+        sign = -1.0 if p.mode == "max" else 1.0  # minimise sign * sum
+        for j, width in zip(rows, wpx, strict=True):
+            # Pixels beyond the image count as the row's mean: a window may hang off one side
+            # (a road wider than the view), as long as it keeps `min_visible` of itself inside.
+            row = sign * vals[j]
+            pad = np.full(width, float(row.mean()))
+            cs = np.r_[0.0, np.cumsum(np.r_[pad, row, pad])]
+            sums = cs[width:] - cs[:-width]  # sums[m]: window starting at column m - width
+            starts = np.arange(sums.size) - width
+            inside = np.minimum(starts + width, w) - np.maximum(starts, 0)
+            sums[inside < p.min_visible * width] = np.inf
+            k = int(starts[int(np.argmin(sums))])
+            det.curves.append(view.to_full(np.array([[max(k, 0), j], [min(k + width, w) - 1, j]], float)))
+            # A window end at or beyond the image border is no edge.
+            if k > 0:
+                left.append((k - 0.5, j))
+            if k + width < w:
+                right.append((k + width - 0.5, j))
+        fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
+                  rng=self.rng, consistency=self.consistency, source=p.name,
+                  positions=(LinePosition.LEFT_CURB, LinePosition.RIGHT_CURB), kind=LineKind.ROAD_EDGE,
+                  far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
+        return det
+
+    def _rows(self, view: ScaledView, h: int, centre: np.ndarray, width_m: float):
+        """Rows with ground between near and far, the road centre's column and the window width."""
+        jj = np.arange(h)
+        cols = np.full(h, view.cal.size[0] * view.sx / 2)
+        y = view.to_ground(np.column_stack([cols, jj]))[:, 1]
+        ok = np.isfinite(y) & (y >= self.p.near) & (y <= self.p.far)
+        rows, y = jj[ok], y[ok]
+        if rows.size == 0:
+            return rows, rows, rows
+        cx = centre[0] * y * y + centre[1] * y + centre[2]
+        ends = view.to_image(np.vstack([np.column_stack([cx - width_m / 2, y]), np.column_stack([cx + width_m / 2, y])]))
+        n = rows.size
+        wpx = np.abs(ends[n:, 0] - ends[:n, 0])
+        good = np.isfinite(wpx)
+        return rows[good], ends[:n, 0][good], np.maximum(2, np.round(wpx[good]).astype(int))
+
+    def _train(self, vals: np.ndarray, view: ScaledView, centre: np.ndarray) -> float:
+        """Target intensity: median along the training line down the last centreline (6.2)."""
+        y = np.linspace(self.p.near, min(self.p.far, 15.0), 25)
+        x = centre[0] * y * y + centre[1] * y + centre[2]
+        ij = np.round(view.to_image(np.column_stack([x, y]))).astype(float)
+        h, w = vals.shape
+        ok = np.all(np.isfinite(ij), axis=1)
+        ij = ij[ok].astype(int)
+        ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
+        if len(ij) == 0:
+            return float(np.median(vals[h // 2:, w // 3: 2 * w // 3]))
+        return float(np.median(vals[ij[:, 1], ij[:, 0]]))
+
+
+def _centreline(ctx: RoadContext | None) -> np.ndarray:
+    """[a, b, c] of the last system centreline, or straight ahead without one."""
+    if ctx is not None and ctx.centerline is not None:
+        c = ctx.centerline
+        return np.array([c.a, c.b, c.c])
+    return np.zeros(3)

@@ -1,0 +1,129 @@
+"""The Texture Road Detector's core (thesis 6.3).
+
+The image is classified by a texture measure (local variance, see detect_common.texture for
+why); horizontal lines are grown from the road seed upward from the bottom of the image, each
+spreading left and right until it meets the texture boundary; growing stops at the first row
+whose seed pixel is no longer road. The left and right endpoints go to the local frame and
+through RANSAC: one 2nd-order fit per side.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, Field
+
+from modules.detect_common.frame import plane
+from modules.detect_common.ground import ScaledView
+from modules.detect_common.lines import Consistency, RansacSettings
+from modules.detect_common.result import Detection
+from modules.detect_common.sides import fit_sides
+from modules.detect_common.texture import local_variance, road_mask
+from modules.lanegeom import CameraCalibration
+from topics.messages.lines import LineKind, LinePosition, RoadContext
+
+
+class TextureParams(BaseModel):
+    """Texture classification knobs shared with the Side Camera detector."""
+
+    model_config = {"extra": "forbid"}
+    plane: str = Field("gray", description="image plane classified")
+    downsample: int = Field(4, ge=1, le=16, description="image size divisor (640x480 -> 160x120)")
+    window: int = Field(7, ge=3, description="px: local-variance window")
+    k_sigma: float = Field(2.0, ge=0, description="road if texture <= seed mean + k_sigma * seed std + margin")
+    margin: float = Field(0.3, ge=0, description="log-variance margin over the seed statistics")
+    clean: int = Field(5, ge=0, description="px: morphological open/close of the road mask")
+    seed_near: float = Field(5.0, gt=0, description="m: the road seed patch starts this far ahead")
+    seed_far: float = Field(25.0, gt=0, description="m: and ends here (far road is rougher in the image)")
+    seed_half_width: float = Field(1.0, gt=0, description="m: seed patch half width about the centreline")
+
+
+class TextureRoadParams(TextureParams):
+    name: str = Field("texture_road", description="detector name (LineFit.source)")
+    far: float = Field(30.0, gt=0, description="m: rows farther than this are not grown")
+    max_miss: int = Field(3, ge=0, description="rows whose seed pixel is not road that growth may step over")
+    half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
+    endpoint_window: int = Field(7, ge=3, description="rows in the running median of endpoint filtering")
+    endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
+    ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.25, cutoff_far=0.5,
+                                                                          min_points=6, count_norm=25))
+    consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
+    seed: int = Field(0, description="random seed of the RANSAC draws")
+
+
+def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, centre: np.ndarray,
+             seed_xy: np.ndarray) -> tuple[np.ndarray, ScaledView]:
+    """(road mask of the working image, its view). `seed_xy` is the seed patch's ground
+    corners' sample points (n, 2)."""
+    h0, w0 = bgr.shape[:2]
+    small = cv2.resize(bgr, (max(8, w0 // p.downsample), max(8, h0 // p.downsample)), interpolation=cv2.INTER_AREA)
+    tex = local_variance(plane(small, p.plane), p.window)
+    h, w = tex.shape
+    view = ScaledView.of(cal, cal.size, (w, h))
+    ij = np.round(view.to_image(seed_xy))
+    ij = ij[np.all(np.isfinite(ij), axis=1)].astype(int)
+    ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
+    seed = np.zeros((h, w), bool)
+    seed[ij[:, 1], ij[:, 0]] = True
+    mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean)
+    return mask, view
+
+
+def seed_points(p: TextureParams, centre: np.ndarray, lateral: float = 0.0) -> np.ndarray:
+    """Ground sample points of the seed patch about the centreline (shifted `lateral` m)."""
+    yy, xx = np.meshgrid(np.linspace(p.seed_near, p.seed_far, 8), np.linspace(-p.seed_half_width, p.seed_half_width, 7))
+    y = yy.ravel()
+    x = xx.ravel() + centre[0] * y * y + centre[1] * y + centre[2] + lateral
+    return np.column_stack([x, y])
+
+
+class TextureRoad:
+    def __init__(self, params: TextureRoadParams | None = None) -> None:
+        self.p = params or TextureRoadParams()
+        self.rng = np.random.default_rng(self.p.seed)
+        self.consistency = Consistency(self.p.consistency_weight, 0.5)
+
+    def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
+        p = self.p
+        centre = np.zeros(3)
+        if ctx is not None and ctx.centerline is not None:
+            centre = np.array([ctx.centerline.a, ctx.centerline.b, ctx.centerline.c])
+        mask, view = classify(bgr, cal, p, centre, seed_points(p, centre))
+        h, w = mask.shape
+        det = Detection()
+        left, right = [], []
+        misses = 0
+        # Rows from the bottom up; each starts at the centreline's column on that row.
+        jj = np.arange(h - 1, -1, -1)
+        ground = view.to_ground(np.column_stack([np.full(h, w / 2.0), jj]))
+        for j, (_, y) in zip(jj, ground, strict=True):
+            if not np.isfinite(y) or y > p.far:
+                break
+            if y < 0:
+                continue
+            c0 = view.to_image(np.array([[centre[0] * y * y + centre[1] * y + centre[2], y]]))[0, 0]
+            if not np.isfinite(c0) or not 0 <= c0 < w:
+                break
+            c0 = int(c0)
+            row = mask[j]
+            if not row[c0]:
+                misses += 1
+                if misses > p.max_miss:
+                    break  # the seed column left the road for good: the far boundary
+                continue
+            misses = 0
+            off = np.flatnonzero(~row)
+            lo = off[off < c0]
+            hi = off[off > c0]
+            a = int(lo.max()) + 1 if lo.size else 0
+            b = int(hi.min()) - 1 if hi.size else w - 1
+            det.curves.append(view.to_full(np.array([[a, j], [b, j]], float)))
+            if a > 0:
+                left.append((a - 0.5, j))
+            if b < w - 1:
+                right.append((b + 0.5, j))
+        fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
+                  rng=self.rng, consistency=self.consistency, source=p.name,
+                  positions=(LinePosition.LEFT, LinePosition.RIGHT), kind=LineKind.ROAD_EDGE,
+                  far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
+        return det
