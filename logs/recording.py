@@ -61,7 +61,11 @@ class Recording:
         self._cv = threading.Condition()
         self._stopping = False
         self._accepting = True
-        base.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            base.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise LogWriteError(exc.errno, f"cannot make the folder of log file {base}: "
+                                f"{exc.strerror} ({exc.filename})") from exc
         self._n = 0
         self._writer = self._open(0)  # raises LogWriteError: the caller reports it
         self._thread = threading.Thread(target=self._run, name="log-writer", daemon=True)

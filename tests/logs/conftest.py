@@ -126,7 +126,7 @@ class Publisher:
         if self.proc.poll() is None:
             try:
                 self.send("quit")
-                self.proc.wait(timeout=5)
+                self.proc.wait(timeout=1)
             except (BrokenPipeError, subprocess.TimeoutExpired):
                 self.proc.kill()
                 self.proc.wait(timeout=5)
