@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -121,3 +122,21 @@ def test_gps_error_model_is_seeded_and_has_its_statistics() -> None:
     assert 0.05 < frac < 0.35
     lost = ~ok_a[1:] & ~ok_a[:-1]
     assert np.all(np.diff(a, axis=0)[lost].std(axis=0) < 0.1)  # no white noise while dead reckoning
+
+
+def test_slows_down_before_a_lower_speed_limit() -> None:
+    core = _core(speed=8.0)
+    xy = np.stack([np.zeros(101), np.arange(-20.0, 81.0)], axis=1)  # straight north
+    limits = np.where(xy[:, 1] < 30.0, 8.0, 3.0)
+    trail = replace(crumbs(xy, 1.0), speed_limit=limits)
+    seen: list[tuple[float, float]] = []
+    for k in range(1, 1500):
+        t = k * 0.01
+        if k % 10 == 1:
+            core.on_breadcrumbs(trail, t)
+        core.advance(t)
+        seen.append((core.state.y, core.state.speed))
+    at_limit = [v for y, v in seen if 30.0 <= y < 40.0]
+    assert at_limit and max(at_limit) <= 3.0 + 0.05  # already slow where the limit starts
+    early = [v for y, v in seen if y < 15.0]
+    assert min(early) > 7.9  # and it did not brake early: 8 -> 3 m/s at 2.5 m/s^2 takes 11 m
