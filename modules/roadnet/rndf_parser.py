@@ -188,7 +188,7 @@ class _Parser:
         rndf = Rndf(path=self.log.path, name="", num_segments=-1, num_zones=-1)
         seen: dict[str, int] = {}
 
-        def header(key: str, store: Callable[[str], None]) -> Handler:
+        def header(store: Callable[[str], None]) -> Handler:
             def fn(line: Line) -> None:
                 self._once(seen, line)
                 store(_args(line, 1)[0])
@@ -196,11 +196,11 @@ class _Parser:
             return fn
 
         heads = {
-            "RNDF_name": header("RNDF_name", lambda v: setattr(rndf, "name", v)),
-            "num_segments": header("num_segments", lambda v: setattr(rndf, "num_segments", _int(v, "num_segments"))),
-            "num_zones": header("num_zones", lambda v: setattr(rndf, "num_zones", _int(v, "num_zones"))),
-            "format_version": header("format_version", lambda v: setattr(rndf, "format_version", v)),
-            "creation_date": header("creation_date", lambda v: setattr(rndf, "creation_date", v)),
+            "RNDF_name": header(lambda v: setattr(rndf, "name", v)),
+            "num_segments": header(lambda v: setattr(rndf, "num_segments", _int(v, "num_segments"))),
+            "num_zones": header(lambda v: setattr(rndf, "num_zones", _int(v, "num_zones"))),
+            "format_version": header(lambda v: setattr(rndf, "format_version", v)),
+            "creation_date": header(lambda v: setattr(rndf, "creation_date", v)),
         }
         handlers: dict[str, Handler] = {
             **heads,
@@ -259,7 +259,6 @@ class _Parser:
                 if first_point[0]:
                     self.log.warn(ln.number, ln.text, f"{ln.keyword} after the waypoints (DARPA puts it before)")
                 setattr(lane, attr, conv(_args(ln, 1)[0]))
-                seen[f"{attr}_line"] = ln.number
 
             return fn
 
@@ -288,7 +287,7 @@ class _Parser:
         }, outer={"lane", "end_segment"} | _TOP, point=point)
         if "num_waypoints" not in seen:
             self.log.error(line.number, line.text, f"lane {lid} has no num_waypoints line")
-        lane.num_waypoints_line = seen.get("num_waypoints_line", line.number)
+        lane.num_waypoints_line = seen.get("num_waypoints", line.number)
         return lane
 
     # -- zones ----------------------------------------------------------------------------

@@ -148,3 +148,22 @@ def test_mdf_count_and_unknown_checkpoint(tmp_path: Path) -> None:
     with pytest.raises(MdfError) as info:
         check_mdf_against(load_mdf(unknown), load_rndf(SWRI))
     assert info.value.line == 7 and "checkpoint 77" in info.value.reason
+
+
+def test_accepted_oddities_are_warnings_with_their_lines(tmp_path: Path) -> None:
+    path = _edit(SAMPLE, tmp_path, "exit  5.1.2 2.1.1\n", "exit  5.1.2 2.1.1\nexit  5.1.2 2.1.1\n")
+    text = path.read_text().replace("2.1.5 38.875293 -77.205711\n", "2.1.5 38.875293 -77.205711\nlane_width  12\n")
+    text = text.replace("stop  8.1.2\n", "stop  8.1.2\nstop  8.2.2\n", 1)
+    path.write_text(text)
+    rndf = load_rndf(path)  # no error
+    got = sorted((w.line, w.reason) for w in rndf.warnings)
+    expected_lines = sorted([
+        _line_of(path, "2.1.5 38.875293") + 1,  # the lane_width after the waypoints
+        _line_of(path, "exit  5.1.2 2.1.1") + 1,  # the repeated exit
+        _line_of(path, "stop  8.1.2") + 1,  # lane 8.1 lists a stop of lane 8.2
+    ])
+    assert [line for line, _ in got] == expected_lines
+    reasons = " | ".join(r for _, r in got)
+    assert "lane_width after the waypoints" in reasons
+    assert "the same exit is already on line" in reasons
+    assert "stop of waypoint 8.2.2 is listed under lane 8.1" in reasons
