@@ -55,12 +55,12 @@ class Accuracy:
     confidences: list[float] = field(default_factory=list)
     found: dict[int, int] = field(default_factory=dict)  # truth index -> frames it was found
 
-    def add(self, fits: list[Fit], truths: list[Fit]) -> None:
+    def add(self, fits: list[Fit], truths: list[Fit], near: float = 5.0, far: float = 20.0) -> None:
         self.frames += 1
         seen = set()
         for f in fits:
             self.confidences.append(f.strength)
-            m = best_match(f, truths)
+            m = best_match(f, truths, near, far)
             if m is None:
                 continue
             if float(np.abs(m.errors).max()) > self.false_distance:

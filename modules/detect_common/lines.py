@@ -31,6 +31,8 @@ class RansacSettings(BaseModel):
     count_norm: float = Field(30.0, gt=0, description="inliers that give full count confidence")
     w_count: float = Field(0.5, ge=0, description="confidence weight of the inlier count")
     w_quality: float = Field(0.5, ge=0, description="confidence weight of the fit quality (rms vs cutoff)")
+    max_a: float = Field(0.01, gt=0, description="1/m: fits curving more (|a|, radius 1/(2a) = 50 m) are not roads")
+    max_b: float = Field(0.6, gt=0, description="fits more oblique than this slope dx/dy at y=0 are dropped")
 
     def params(self, top_k: int) -> RansacParams:
         return RansacParams(order=self.order, n_hypotheses=self.hypotheses, cutoff_min=self.cutoff_near,
@@ -59,10 +61,14 @@ def ransac_lines(
     if len(xy) < settings.min_points:
         return []
     seed_arr = None if not seeds else np.array([s.coeffs for s in seeds])
-    found = ransac_fit(xy[:, 0], xy[:, 1], settings.params(top_k), rng, seed_arr)
+    # Ask for spares: candidates too curved or oblique to be a road line are dropped below.
+    found = ransac_fit(xy[:, 0], xy[:, 1], settings.params(top_k + 3), rng, seed_arr)
     out = []
     for cand in found:
-        if cand.inliers < settings.min_points:
+        if len(out) >= top_k:
+            break
+        a_, b_, _ = cand.coeffs
+        if cand.inliers < settings.min_points or abs(a_) > settings.max_a or abs(b_) > settings.max_b:
             continue
         y_in = xy[cand.inlier_mask, 1]
         rms = np.sqrt(cand.sse / max(cand.inliers, 1))

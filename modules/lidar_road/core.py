@@ -50,6 +50,8 @@ class LidarRoadParams(BaseModel):
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.12, cutoff_far=0.12,
                                                                           min_points=10, count_norm=40))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last scan")
+    paint_alone: float = Field(0.5, ge=0, le=1, description="paint confidence factor when no curb is seen (6.5: "
+                               "much less reliable without curbs)")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -70,6 +72,7 @@ class LidarRoad:
         self.points = np.zeros((0, 2))
         self.kinds = np.zeros(0, dtype=np.int8)  # 0 curb, 1 paint
         self.ages = np.zeros(0, dtype=np.int32)
+        self.false_paint = np.zeros((0, 2))
 
     def features(self, scan: LidarScan, cal: LidarCalibration) -> ScanFeatures:
         p = self.p
@@ -87,6 +90,11 @@ class LidarRoad:
     def detect(self, scan: LidarScan, cal: LidarCalibration, ctx: RoadContext | None = None,
                motion: PoseChange | None = None) -> Detection:
         """One scan in; the lines fitted to everything accumulated so far out."""
+        self.add(scan, cal, motion)
+        return self.fit()
+
+    def add(self, scan: LidarScan, cal: LidarCalibration, motion: PoseChange | None = None) -> ScanFeatures:
+        """Accumulate one scan's detections; `motion` is the vehicle's move since the last scan."""
         p = self.p
         if motion is not None and len(self.points):
             self.points = apply_to_points(motion, self.points)
@@ -100,12 +108,19 @@ class LidarRoad:
         self.ages = np.r_[self.ages, np.zeros(int(keep.sum()), np.int32)]
         alive = (self.points[:, 1] >= -p.memory) & (self.ages <= p.max_scans)
         self.points, self.kinds, self.ages = self.points[alive], self.kinds[alive], self.ages[alive]
+        self.false_paint = f.false_paint
+        return f
+
+    def fit(self) -> Detection:
+        """2nd-order fits per cluster of accumulated curb points and of paint points."""
         det = Detection()
         fits: list[Fit] = []
         for kind in (0, 1):
             pts = self.points[self.kinds == kind]
-            for cluster in _clusters(pts, p.cluster_gap):
+            for cluster in _clusters(pts, self.p.cluster_gap):
                 fits += self._fit_cluster(cluster, kind)
+        if not any(f.kind is LineKind.CURB for f in fits):
+            fits = [replace(f, strength=f.strength * self.p.paint_alone) for f in fits]
         det.fits = self.consistency.apply(fits)
         return det
 

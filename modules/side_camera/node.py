@@ -9,6 +9,7 @@ from modules.side_camera.core import SideCamera, SideCameraParams
 
 
 class Params(CameraNodeParams):
+    camera: str = Field("side_left", description="camera id: reads dex/camera/<camera>/frame")
     detector: SideCameraParams = Field(default_factory=SideCameraParams)
 
 
@@ -16,4 +17,7 @@ class SideCameraNode(CameraDetectorNode):
     Params = Params
 
     def make_core(self) -> SideCamera:
-        return SideCamera(self.params.detector)
+        p = self.params.detector
+        if "side" not in p.model_fields_set and "right" in self.params.camera:
+            p = p.model_copy(update={"side": "right"})  # the side follows the camera unless set
+        return SideCamera(p)

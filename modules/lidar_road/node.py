@@ -1,0 +1,54 @@
+"""The LIDAR Road Detector node: every scan accumulated, lines published at `rate_hz`.
+
+The vehicle's motion between scans comes from the physical state (speed, yaw rate) over the
+scans' stamp difference (thesis 6.5: detections collected over time).
+"""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field
+
+from modules.lanegeom import LidarCalibration, load_calibration
+from modules.lidar_road.core import LidarRoad, LidarRoadParams, motion_between
+from topics.messages import LidarScan
+from topics.runtime import Module
+
+
+class Params(BaseModel):
+    model_config = {"extra": "forbid"}
+    lidar: str = Field("road", description="LIDAR id: reads dex/lidar/<lidar>/scan")
+    calibration: str = Field(..., description="LIDAR calibration YAML (lanegeom format)")
+    rate_hz: float = Field(10.0, gt=0, description="lines published per second")
+    detector: LidarRoadParams = Field(default_factory=LidarRoadParams)
+
+
+class LidarRoadNode(Module):
+    Params = Params
+
+    async def setup(self) -> None:
+        cal = load_calibration(self.params.calibration)
+        if not isinstance(cal, LidarCalibration):
+            raise ValueError(f"{self.params.calibration}: is a camera calibration, a LIDAR one is needed")
+        self.cal = cal
+        self.core = LidarRoad(self.params.detector)
+        self.out = self.output(f"dex/detect/{self.params.detector.name}/lines")
+        self.state = self.input("dex/vehicle/state")
+        self.last_stamp: int | None = None
+        self.last_scan_stamp = 0
+        self.on(f"dex/lidar/{self.params.lidar}/scan", self.on_scan)
+        self.every(1.0 / self.params.rate_hz, self.publish)
+
+    def on_scan(self, scan: LidarScan) -> None:
+        st = self.state.get()
+        motion = None
+        if st is not None and self.last_stamp is not None and scan.stamp > self.last_stamp:
+            motion = motion_between(st.speed, st.yaw_rate, (scan.stamp - self.last_stamp) * 1e-9)
+        self.last_stamp = scan.stamp
+        self.last_scan_stamp = scan.stamp
+        self.core.add(scan, self.cal, motion)
+
+    def publish(self) -> None:
+        if self.last_stamp is None:
+            return
+        det = self.core.fit()
+        self.out.put(det.report(self.last_scan_stamp, self.params.detector.name, self.params.lidar))
