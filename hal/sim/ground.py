@@ -56,7 +56,8 @@ def raster_geometry(world: World) -> RasterGeometry:
     lo, hi = world.bounds()
     lo, hi = lo - g.margin, hi + g.margin
     res = g.resolution
-    while ((hi - lo) / res).prod() > g.max_cells:
+    # OpenCV's warps index rows and columns with 16-bit integers: stay below 32767 each.
+    while ((hi - lo) / res).prod() > g.max_cells or ((hi - lo) / res).max() > 32000:
         res *= 1.25  # too big an area for the cell budget: coarser cells
     w, h = (int(np.ceil(v)) for v in (hi - lo) / res)
     return RasterGeometry(float(lo[0]), float(hi[1]), res, w, h)
@@ -74,9 +75,13 @@ class GroundRaster:
     def color_at(self, en: NDArray[np.float64]) -> NDArray[np.uint8]:
         """ground_color(east, north) -> BGR, bilinear, for (n, 2) points."""
         c = self.geometry.to_cells(en).astype(np.float32)
-        out = cv2.remap(self.bgr, c[:, 0:1], c[:, 1:2], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+        n = len(c)
+        cols = 1024  # remap wants fewer than 32767 rows and columns: lay the points out as a block
+        pad = np.zeros(((-n) % cols, 2), np.float32) - 1e6
+        block = np.vstack([c, pad]).reshape(-1, cols, 2)
+        out = cv2.remap(self.bgr, block[..., 0], block[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                         borderValue=self.far_color)
-        return out.reshape(-1, 3)
+        return out.reshape(-1, 3)[:n]
 
     def reflectivity_at(self, en: NDArray[np.float64]) -> NDArray[np.uint8]:
         c = np.round(self.geometry.to_cells(en)).astype(np.int64)

@@ -1,0 +1,67 @@
+"""`dexlaunch eval LOG --scenario S`: score a run against the simulator's ground truth."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = """\
+Score a simulated run from its ground truth (thesis 10.4, Figure 28): the lateral error of the
+driven path (dex/truth/pose) against the true lane centre of the scenario's route, in lane
+widths over time, and the share of time inside the lane (|error| < half a lane minus half
+DEXTER's 2 m width).
+
+LOG is an MCAP file recorded by the logs module (or written by `dexlaunch sim run`), or a JSON
+list of TruePose objects. Prints one JSON object (the scorecard); writes a PNG plot like
+Figure 28 (default LOG with .eval.png) and the JSON (default LOG with .eval.json).
+Exit code 2 for a bad scenario or log.
+
+example:
+  dexlaunch sim run scenarios/plumbrook.yaml --follow map -o /tmp/run.mcap
+  dexlaunch eval /tmp/run.mcap --scenario scenarios/plumbrook.yaml
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("eval", help="score a simulated run against ground truth (JSON + PNG plot)",
+                       description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("log", type=Path, help="an .mcap log with dex/truth/pose, or a .json list of poses")
+    p.add_argument("--scenario", type=Path, required=True, help="the scenario YAML the run used")
+    p.add_argument("--plot", type=Path, help="PNG to write (default LOG.eval.png)")
+    p.add_argument("--json", type=Path, dest="json_out", help="JSON to write (default LOG.eval.json)")
+    p.add_argument("--vehicle-width", type=float, default=2.0, help="m (default 2.0, DEXTER)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    import cv2
+
+    from hal.sim.evaluate import score_poses
+    from hal.sim.plot import plot_score
+    from hal.sim.poselog import LogError, read_true_poses
+    from hal.sim.scenario import load_scenario
+    from hal.sim.world import World
+    from hal.sim.yaml_lines import ScenarioError
+    from modules.roadnet import RouteFileError
+
+    try:
+        world = World(load_scenario(args.scenario))
+        poses = read_true_poses(args.log)
+    except (ScenarioError, RouteFileError, LogError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # a route that does not fit the RNDF
+        print(f"error: {args.scenario}: {exc}", file=sys.stderr)
+        return 2
+    score = score_poses(world, poses, args.vehicle_width)
+    plot = args.plot or args.log.with_suffix(".eval.png")
+    out = args.json_out or args.log.with_suffix(".eval.json")
+    card = {"log": str(args.log), "scenario": str(args.scenario), **score.summary(), "plot": str(plot)}
+    cv2.imwrite(str(plot), plot_score(score, world.scenario.name))
+    out.write_text(json.dumps({**card, "t": score.t.round(3).tolist(),
+                               "error_lanes": score.error_lanes.round(4).tolist()}))
+    print(json.dumps(card))
+    return 0

@@ -1,0 +1,73 @@
+"""Runs on disk: MCAP files as the logs module writes them (msgpack codec envelopes; schema =
+the message's SCHEMA) and a plain JSON list of poses. `read_true_poses` takes either, so
+`dexlaunch eval` scores a recorded live run and an offline lockstep run alike.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+from topics.codec import DecodeError, decode, encode
+from topics.messages import Message, TruePose
+
+TRUTH_TOPIC = "dex/truth/pose"
+
+
+class LogError(ValueError):
+    """A run file that cannot be scored; the message names the file."""
+
+
+def write_mcap(path: Path, topics: dict[str, Iterable[Message]]) -> None:
+    """Messages to an MCAP file, each at its stamp as log time."""
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="dexter-lanes hal.sim")
+        rows: list[tuple[int, int, bytes]] = []
+        for topic, msgs in topics.items():
+            msgs = list(msgs)
+            if not msgs:
+                continue
+            schema = msgs[0].SCHEMA
+            sid = w.register_schema(name=schema, encoding="", data=b"")
+            cid = w.register_channel(topic=topic, message_encoding="msgpack", schema_id=sid)
+            rows.extend((m.stamp, cid, encode(m)) for m in msgs)
+        for stamp, cid, data in sorted(rows, key=lambda r: (r[0], r[1])):
+            w.add_message(channel_id=cid, log_time=stamp, publish_time=stamp, data=data)
+        w.finish()
+
+
+def write_json(path: Path, poses: Iterable[TruePose]) -> None:
+    path.write_text(json.dumps([p.model_dump(mode="json") for p in poses]))
+
+
+def read_true_poses(path: Path, topic: str = TRUTH_TOPIC) -> list[TruePose]:
+    """TruePose messages of a run file (.mcap, or a JSON list of TruePose objects)."""
+    path = Path(path)
+    if not path.is_file():
+        raise LogError(f"{path}: no such file")
+    if path.suffix.lower() == ".json":
+        try:
+            return [TruePose.model_validate(d) for d in json.loads(path.read_text())]
+        except (ValueError, TypeError) as exc:
+            raise LogError(f"{path}: not a JSON list of TruePose objects ({str(exc).splitlines()[0]})") from None
+    out: list[TruePose] = []
+    bad = 0
+    try:
+        with open(path, "rb") as f:
+            for _schema, channel, message in make_reader(f).iter_messages(topics=[topic]):
+                try:
+                    out.append(decode(TruePose, message.data))
+                except DecodeError:
+                    bad += 1
+                del channel
+    except Exception as exc:  # the mcap reader raises several types on a damaged file
+        if not out:
+            raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    if not out:
+        raise LogError(f"{path}: no {topic} messages" + (f" ({bad} could not be decoded)" if bad else ""))
+    return out
