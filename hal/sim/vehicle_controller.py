@@ -25,6 +25,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from pydantic import BaseModel, Field
@@ -88,6 +89,17 @@ class GpsErrorModel:
         return self.bias + noise, dh, self.ok
 
 
+class GpsSource(Protocol):
+    """What the core needs of a GPS error model (GpsErrorModel, or a scenario's own)."""
+
+    @property
+    def ok(self) -> bool: ...
+
+    def advance(self, dt: float) -> None: ...
+
+    def sample(self) -> tuple[np.ndarray, float, bool]: ...
+
+
 # -- the lockstep core ----------------------------------------------------------------------
 @dataclass(frozen=True)
 class ControllerConfig:
@@ -99,7 +111,7 @@ class ControllerConfig:
 class ControllerCore:
     """Breadcrumbs in, physical state out, on simulated time passed in by the caller."""
 
-    def __init__(self, frame: LocalTangentPlane, start: BicycleState, gps: GpsErrorModel,
+    def __init__(self, frame: LocalTangentPlane, start: BicycleState, gps: GpsSource,
                  vehicle: VehicleParams | None = None, pursuit: PursuitParams | None = None,
                  config: ControllerConfig | None = None) -> None:
         self.frame, self.state, self.gps = frame, start, gps
