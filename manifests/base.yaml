@@ -78,6 +78,7 @@ modules:
   - name: lidar_road
     entry: modules.lidar_road.node:LidarRoadNode
     computer: pxi1
+    params: {lidar: road, calibration: calib/lidar_road.yaml}
   # ---- pxi2 ----------------------------------------------------------------------------------
   - name: camera_side_left
     entry: hal.camera.node:CameraNode
@@ -87,9 +88,14 @@ modules:
     entry: hal.camera.node:CameraNode
     computer: pxi2
     params: {camera_id: side_right, calibration_id: side_right_2mm, spec: "sim:side_right"}
-  - name: side_camera
+  - name: side_camera_left
     entry: modules.side_camera.node:SideCameraNode
     computer: pxi2
+    params: {camera: side_left, calibration: calib/side_left.yaml}
+  - name: side_camera_right
+    entry: modules.side_camera.node:SideCameraNode
+    computer: pxi2
+    params: {camera: side_right, calibration: calib/side_right.yaml}
   - name: camera_ir
     entry: hal.camera.node:CameraNode
     computer: pxi2

@@ -33,10 +33,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log-dir", metavar="DIR",
                    help="module output files (default: $TMPDIR/dexlaunch/SESSION)")
     p.add_argument("--plain", action="store_true", help="plain lines even on a terminal")
+    p.add_argument("--no-zygote", action="store_true",
+                   help="start each module as a fresh interpreter instead of forking it from a "
+                        "zygote that imported the runtime once (slower start)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from dexlaunch.supervisor.forked import Zygote
+
+    zygote = None
+    if not args.no_zygote:
+        try:  # first thing: it imports the runtime while we import ours and read the manifest
+            zygote = Zygote.launch()
+        except OSError as exc:
+            print(f"dexlaunch: no zygote ({exc}); modules start as fresh interpreters")
+    try:
+        return _run(args, zygote)
+    finally:
+        if zygote is not None:
+            zygote.close()
+
+
+def _run(args: argparse.Namespace, zygote: object) -> int:
     import asyncio
     import sys
     import tempfile
@@ -46,9 +65,11 @@ def run(args: argparse.Namespace) -> int:
     from dexlaunch.manifest import ManifestError, load_manifest
     from dexlaunch.manifest.model import check_endpoint
     from dexlaunch.placement import PlacementError, placement
-    from dexlaunch.supervisor import Launcher
+    from dexlaunch.supervisor.forked import Zygote
+    from dexlaunch.supervisor.launcher import Launcher
     from dexlaunch.supervisor.report import PlainReport, TableReport
 
+    assert zygote is None or isinstance(zygote, Zygote)
     try:
         man = load_manifest(args.manifest)
     except ManifestError as exc:
@@ -72,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
         report.event(None, f"session {man.session}, computer {names}: "
                      f"{len(place.modules)} modules; logs in {log_dir}")
     launcher = Launcher(place, log_dir=log_dir, emit=report.event, echo=report.echo,
-                        display=report.run if isinstance(report, TableReport) else None)
+                        display=report.run if isinstance(report, TableReport) else None,
+                        zygote=zygote)
     code = asyncio.run(launcher.run(args.duration))
     if isinstance(report, TableReport):
         print("\n".join(report.events))

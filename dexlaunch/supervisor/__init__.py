@@ -1,8 +1,5 @@
-"""The per-computer supervisor: one OS process per module, restart, watchdog, shutdown."""
+"""The per-computer supervisor: one OS process per module, restart, watchdog, shutdown.
 
-from dexlaunch.supervisor.launcher import Launcher, Placement, attach_key, launcher_key
-from dexlaunch.supervisor.policy import Decision, RestartTracker
-from dexlaunch.supervisor.slot import Slot
-
-__all__ = ["Decision", "Launcher", "Placement", "RestartTracker", "Slot", "attach_key",
-           "launcher_key"]
+Import the parts (launcher, slot, policy, zygote) directly; this package imports nothing so
+that `dexlaunch up` can start the zygote before it imports anything heavy.
+"""

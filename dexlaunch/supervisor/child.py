@@ -1,6 +1,7 @@
 """Starting one module as its own OS process, and ending it, with no orphans ever.
 
-Each module runs `python -m topics.runtime ENTRY ...` (never a shell string) in a new session
+Each module runs `python -m topics.runtime ENTRY ...` (never a shell string; or the same
+arguments in a process forked by the zygote, see zygote.py) in a new session
 (its own process group, so a terminal's Ctrl-C reaches only the launcher, which then stops the
 modules in order), with PR_SET_PDEATHSIG=SIGKILL so it dies even when the launcher is SIGKILLed.
 """
@@ -8,30 +9,14 @@ modules in order), with PR_SET_PDEATHSIG=SIGKILL so it dies even when the launch
 from __future__ import annotations
 
 import asyncio
-import ctypes
 import json
 import os
 import signal
 import sys
-from collections.abc import Callable
 
 from dexlaunch.manifest.model import ModuleSpec
+from dexlaunch.supervisor.forked import ForkedProcess, Zygote, death_signal_preexec
 from topics.bus import ENV_BUS, BusConfig
-
-PR_SET_PDEATHSIG = 1
-_libc = ctypes.CDLL(None, use_errno=True) if sys.platform.startswith("linux") else None
-
-
-def death_signal_preexec(parent: int) -> Callable[[], None]:
-    """Runs in the child between fork and exec: die with the launcher (Linux only)."""
-
-    def preexec() -> None:
-        if _libc is not None:
-            _libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        if os.getppid() != parent:  # the launcher died before prctl took effect
-            os._exit(1)
-
-    return preexec
 
 
 def module_argv(spec: ModuleSpec, restarts: int, params: dict[str, object] | None = None,
@@ -55,9 +40,14 @@ def module_env(spec: ModuleSpec, bus: BusConfig) -> dict[str, str]:
     return env
 
 
-async def spawn(spec: ModuleSpec, bus: BusConfig, restarts: int) -> asyncio.subprocess.Process:
+async def spawn(spec: ModuleSpec, bus: BusConfig, restarts: int,
+                zygote: Zygote | None = None) -> asyncio.subprocess.Process | ForkedProcess:
+    """The module's process: forked by the zygote when there is one, else a fresh interpreter."""
+    argv, env = module_argv(spec, restarts), module_env(spec, bus)
+    if zygote is not None:
+        return await zygote.spawn(argv[3:], env, os.getcwd())
     return await asyncio.create_subprocess_exec(
-        *module_argv(spec, restarts), env=module_env(spec, bus), stdin=asyncio.subprocess.DEVNULL,
+        *argv, env=env, stdin=asyncio.subprocess.DEVNULL,
         stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.STDOUT,
         start_new_session=True, preexec_fn=death_signal_preexec(os.getpid()))
 

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from dexlaunch.manifest.model import Computer, Manifest, ModuleSpec
+from dexlaunch.supervisor.forked import Zygote
 from dexlaunch.supervisor.slot import Slot
 from topics.bus import Bus, BusConfig
 from topics.bus.subscriber import declare_decoding
@@ -60,7 +61,8 @@ class Placement:
 class Launcher:
     def __init__(self, place: Placement, *, log_dir: Path, emit: Callable[[Slot | None, str], None],
                  echo: Callable[[Slot, str], None] | None = None,
-                 display: Callable[[dict[str, Slot]], Awaitable[None]] | None = None) -> None:
+                 display: Callable[[dict[str, Slot]], Awaitable[None]] | None = None,
+                 zygote: Zygote | None = None) -> None:
         self.place = place
         self.emit = emit
         self.log_dir = log_dir
@@ -71,6 +73,7 @@ class Launcher:
         self._forced = False
         self._echo = echo
         self._display = display
+        self.zygote = zygote
         self.started_at = time.monotonic()
         self.bus: Bus | None = None
 
@@ -93,7 +96,7 @@ class Launcher:
             log = open(self.log_dir / f"{spec.name}.log", "a")  # noqa: SIM115 - closed in run()
             self._logs.append(log)
             self.slots[spec.name] = Slot(spec, self._module_bus(spec), log, self._slot_emit,
-                                         self._echo)
+                                         self._echo, self.zygote)
 
     def _slot_emit(self, slot: Slot, text: str) -> None:
         self.emit(slot, text)
@@ -146,7 +149,10 @@ class Launcher:
                 else:
                     slot.attach(f"token {key}")
         elif slot := self._slot_of_alive(key):
-            slot.wake.set()  # a token went: a slot waiting to take over may start
+            if "DELETE" in kind:
+                slot.wake.set()  # a token went: a slot waiting to take over may start
+            else:
+                slot.on_token()
 
     def _slot_of_alive(self, key: str) -> Slot | None:
         for slot in self.slots.values():
@@ -193,6 +199,8 @@ class Launcher:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, self.request_stop)
+        if self.zygote is not None:
+            self.zygote.attach(loop)
         self._make_slots()
         self.bus = Bus(self._router_config())
         self._declare(self.bus, loop)
@@ -212,6 +220,8 @@ class Launcher:
             h.cancel()
         await asyncio.gather(*helpers, return_exceptions=True)
         self.bus.close()
+        if self.zygote is not None:
+            self.zygote.close()
         for f in self._logs:
             f.close()
         failed = [s.spec.name for s in self.slots.values() if s.ever_failed]

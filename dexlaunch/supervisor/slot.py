@@ -16,6 +16,7 @@ from typing import IO
 
 from dexlaunch.manifest.model import ModuleSpec
 from dexlaunch.supervisor.child import describe_exit, signal_group, spawn
+from dexlaunch.supervisor.forked import ForkedProcess, Zygote
 from dexlaunch.supervisor.policy import RestartTracker
 from topics.bus import BusConfig
 from topics.messages import ModuleStatus
@@ -26,15 +27,16 @@ HANDBACK_S = 10.0  # longest wait for an attached copy's token to go before star
 
 class Slot:
     def __init__(self, spec: ModuleSpec, bus: BusConfig, log: IO[str] | None, emit: Emit,
-                 echo: Callable[[Slot, str], None] | None) -> None:
+                 echo: Callable[[Slot, str], None] | None, zygote: Zygote | None = None) -> None:
         self.spec = spec
         self.bus = bus
         self.log = log
         self.emit = emit
         self.echo = echo
+        self.zygote = zygote
         self.tracker = RestartTracker(spec.restart)
         self.state = "pending"  # starting running backoff attached exited failed stopped
-        self.proc: asyncio.subprocess.Process | None = None
+        self.proc: asyncio.subprocess.Process | ForkedProcess | None = None
         self.started = 0.0
         self.last_beat: float | None = None
         self.beat = -1
@@ -60,6 +62,13 @@ class Slot:
         if self.state == "starting":
             self.state = "running"
             self.emit(self, f"running (pid {st.pid})")
+
+    def on_token(self) -> None:
+        """Our module's liveliness token appeared: it is live (its first status may be lost:
+        it is published before the routes to the launcher are up)."""
+        if self.state == "starting" and self.pid:
+            self.state = "running"
+            self.emit(self, f"running (pid {self.pid})")
 
     def check_watchdog(self, now: float) -> None:
         if self.proc is None or self.proc.returncode is not None or self._watchdog_fired:
@@ -138,7 +147,7 @@ class Slot:
         self.beat = -1
         self._watchdog_fired = ""
         self.started = time.monotonic()
-        self.proc = await spawn(self.spec, self.bus, self.tracker.total)
+        self.proc = await spawn(self.spec, self.bus, self.tracker.total, self.zygote)
         self.emit(self, f"started pid {self.proc.pid}")
 
     async def _wait_exit(self) -> tuple[int, str]:
@@ -172,7 +181,7 @@ class Slot:
             self.kill()
             await proc.wait()
 
-    async def _pump(self, proc: asyncio.subprocess.Process) -> None:
+    async def _pump(self, proc: asyncio.subprocess.Process | ForkedProcess) -> None:
         assert proc.stdout is not None
         async for raw in proc.stdout:
             line = raw.decode(errors="replace").rstrip()

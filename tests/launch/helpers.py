@@ -20,6 +20,7 @@ import yaml
 from tests.conftest import REPO
 
 PY = sys.executable
+MARK_VAR = "DEX_TEST_MARK"
 
 
 def write_manifest(path: Path, session: str, computers: list[dict[str, Any]],
@@ -50,7 +51,10 @@ class LauncherProc:
             cmd += ["--log-dir", str(log_dir)]
         if netns:
             cmd = ["ip", "netns", "exec", netns, *cmd]
-        self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE,
+        #: Inherited by every process of this session (zygote, forked and exec'd modules).
+        self.mark = f"{os.getpid()}-{time.monotonic_ns()}"
+        env = {**os.environ, MARK_VAR: self.mark}
+        self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, env=env,
                                      stderr=subprocess.STDOUT, text=True, bufsize=1)
         self.lines: list[tuple[float, str]] = []
         self._lock = threading.Lock()
@@ -117,14 +121,12 @@ def running(pid: int) -> bool:
         return False
 
 
-def session_processes(marker: str) -> list[int]:
-    """Pids of live processes whose bus config ($DEX_BUS) names `marker` (a port)."""
+def session_processes(mark: str) -> list[int]:
+    """Pids of live processes of one launcher's session (they inherit its $DEX_TEST_MARK)."""
     out = []
-    for p in psutil.process_iter(["pid", "cmdline"]):
+    for p in psutil.process_iter(["pid"]):
         try:
-            if "topics.runtime" not in " ".join(p.info["cmdline"] or []):
-                continue
-            if marker in p.environ().get("DEX_BUS", "") and p.status() != psutil.STATUS_ZOMBIE:
+            if p.environ().get(MARK_VAR) == mark and p.status() != psutil.STATUS_ZOMBIE:
                 out.append(p.pid)
         except (psutil.NoSuchProcess, psutil.AccessDenied):
             continue

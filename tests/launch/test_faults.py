@@ -81,7 +81,7 @@ def test_kill9_crash_loop_watchdog_then_sigint(tmp_path: Path) -> None:
         pids = [p for ps in la.started().values() for p in ps]
         assert len(pids) >= 7
         assert wait_until(lambda: not any(running(p) for p in pids), 5), la.text()
-        assert session_processes(str(port)) == []
+        assert wait_until(lambda: session_processes(la.mark) == [], 5), session_processes(la.mark)
     finally:
         la.close()
 
@@ -100,7 +100,7 @@ def test_sigkill_of_the_launcher_leaves_no_orphans(tmp_path: Path) -> None:
         la.stop(signal.SIGKILL)
         assert wait_until(lambda: not any(running(p) for p in pids), 5), \
             [p for p in pids if running(p)]
-        assert session_processes(str(port)) == []
+        assert wait_until(lambda: session_processes(la.mark) == [], 5), session_processes(la.mark)
     finally:
         la.close()
 

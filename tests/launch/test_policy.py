@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dexlaunch.manifest import Restart
-from dexlaunch.supervisor import RestartTracker
+from dexlaunch.supervisor.policy import RestartTracker
 
 
 def test_on_failure_restarts_crashes_with_doubling_backoff_then_gives_up() -> None:

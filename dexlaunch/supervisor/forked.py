@@ -1,0 +1,155 @@
+"""The launcher's side of the zygote: ask for a module process, then wait for it like a child.
+
+Stdlib only: `dexlaunch up` imports this before anything heavy.
+`ForkedProcess` offers what the slot uses of asyncio.subprocess.Process (pid, returncode,
+wait(), stdout), built on a pidfd (Linux 5.3+), so the launcher reaps the module it adopted.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import ctypes
+import itertools
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+from typing import Any
+
+PR_SET_CHILD_SUBREAPER = 36
+PR_SET_PDEATHSIG = 1
+
+
+class ForkedProcess:
+    def __init__(self, pid: int, out_fd: int, loop: asyncio.AbstractEventLoop) -> None:
+        self.pid = pid
+        self.returncode: int | None = None
+        self._done: asyncio.Future[int] = loop.create_future()
+        self._pidfd = os.pidfd_open(pid)
+        loop.add_reader(self._pidfd, self._reap)
+        self.stdout = asyncio.StreamReader(limit=1 << 20)
+        self._out = os.fdopen(out_fd, "rb", buffering=0)
+        self._transport: Any = None
+
+    async def start_reading(self, loop: asyncio.AbstractEventLoop) -> None:
+        proto = asyncio.StreamReaderProtocol(self.stdout)
+        self._transport, _ = await loop.connect_read_pipe(lambda: proto, self._out)
+
+    def _reap(self) -> None:
+        loop = asyncio.get_running_loop()
+        loop.remove_reader(self._pidfd)
+        os.close(self._pidfd)
+        try:
+            _pid, status = os.waitpid(self.pid, 0)
+            self.returncode = os.waitstatus_to_exitcode(status)
+        except ChildProcessError:
+            self.returncode = 255  # someone else reaped it; report a failure
+        self._done.set_result(self.returncode)
+
+    async def wait(self) -> int:
+        return await asyncio.shield(self._done)
+
+
+def death_signal_preexec(parent: int) -> Any:
+    """Runs in a child between fork and exec: die with the launcher (Linux only)."""
+
+    def preexec() -> None:
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() != parent:  # the launcher died before prctl took effect
+            os._exit(1)
+
+    return preexec
+
+
+class Zygote:
+    """One zygote process per launcher; `spawn()` is safe to call concurrently.
+
+    `launch()` is plain and stdlib-only so `dexlaunch up` calls it first thing: the zygote
+    imports the runtime while the launcher imports its own code and reads the manifest.
+    """
+
+    def __init__(self, sock: socket.socket, proc: subprocess.Popen[bytes]) -> None:
+        self._sock: socket.socket | None = sock
+        self._proc = proc
+        self._ids = itertools.count(1)
+        self._waiting: dict[int, asyncio.Future[int]] = {}
+        self._ready: asyncio.Future[bool] | None = None
+
+    @classmethod
+    def launch(cls) -> Zygote:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "PR_SET_CHILD_SUBREAPER failed")
+        if not hasattr(os, "pidfd_open"):
+            raise OSError("os.pidfd_open is not available")
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+        env = dict(os.environ)
+        env.setdefault("OPENBLAS_NUM_THREADS", "1")  # a single-threaded zygote forks safely
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "dexlaunch.supervisor.zygote", str(theirs.fileno()),
+             str(os.getpid())], pass_fds=[theirs.fileno()], env=env, start_new_session=True,
+            stdin=subprocess.DEVNULL, preexec_fn=death_signal_preexec(os.getpid()))
+        theirs.close()
+        ours.setblocking(False)
+        return cls(ours, proc)
+
+    def attach(self, loop: asyncio.AbstractEventLoop) -> None:
+        assert self._sock is not None
+        self._ready = loop.create_future()
+        loop.add_reader(self._sock.fileno(), self._on_reply)
+    def _on_reply(self) -> None:
+        assert self._sock is not None
+        try:
+            data = self._sock.recv(4096)
+        except BlockingIOError:
+            return
+        except OSError:
+            data = b""
+        if not data:  # the zygote is gone: fail every waiter
+            asyncio.get_running_loop().remove_reader(self._sock.fileno())
+            for fut in self._waiting.values():
+                if not fut.done():
+                    fut.set_exception(RuntimeError("zygote exited"))
+            if self._ready is not None and not self._ready.done():
+                self._ready.set_result(False)
+            return
+        msg = json.loads(data)
+        if msg.get("ready") and self._ready is not None and not self._ready.done():
+            self._ready.set_result(True)
+        elif (fut := self._waiting.pop(msg.get("id", -1), None)) is not None and not fut.done():
+            fut.set_result(int(msg["pid"]))
+
+    async def spawn(self, argv: list[str], env: dict[str, str], cwd: str) -> ForkedProcess:
+        assert self._sock is not None and self._ready is not None
+        if not await asyncio.wait_for(asyncio.shield(self._ready), 30):
+            raise RuntimeError("zygote failed to start")
+        loop = asyncio.get_running_loop()
+        rid = next(self._ids)
+        fut: asyncio.Future[int] = loop.create_future()
+        self._waiting[rid] = fut
+        r, w = os.pipe()
+        try:
+            socket.send_fds(self._sock, [json.dumps({"id": rid, "argv": argv, "env": env,
+                                                     "cwd": cwd}).encode()], [w])
+        finally:
+            os.close(w)
+        pid = await asyncio.wait_for(fut, 10)
+        proc = ForkedProcess(pid, r, loop)
+        await proc.start_reading(loop)
+        return proc
+
+    def close(self) -> None:
+        if self._sock is not None:
+            try:
+                asyncio.get_running_loop().remove_reader(self._sock.fileno())
+            except (ValueError, RuntimeError):
+                pass
+            self._sock.close()  # the zygote reads EOF and exits
+            self._sock = None
+        try:
+            self._proc.wait(timeout=2)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()

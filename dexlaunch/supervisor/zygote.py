@@ -1,0 +1,102 @@
+"""A zygote: one process that imports the module runtime once and forks every module from it.
+
+Importing the runtime (numpy, pydantic, the message models, zenoh) costs each module about
+0.3 s of CPU; twelve modules starting at once on two cores spent seconds only importing. The
+zygote imports it once, single-threaded (OPENBLAS_NUM_THREADS=1, no Zenoh session, no event
+loop), and forks a process per request, which then imports only its own entry point. openpilot's
+manager pre-imports its Python processes for the same reason (thesis 5.1 asks for a fast
+DEXLAUNCH; this is how we get one).
+
+Each module is still its own OS process and the launcher's own child: the zygote double-forks
+and the launcher is a child subreaper (PR_SET_CHILD_SUBREAPER), so the module is reparented to
+the launcher, which waits for it through a pidfd. The module makes itself a session leader and
+sets PR_SET_PDEATHSIG=SIGKILL once its parent is the launcher: it dies with the launcher.
+
+Protocol (SOCK_SEQPACKET): the launcher sends {"id", "argv", "env", "cwd"} with the write end of
+the module's output pipe as an SCM_RIGHTS fd; the forked module answers {"id", "pid"}.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import sys
+import time
+
+PR_SET_PDEATHSIG = 1
+
+
+def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
+    """In the module process: become the launcher's, rewire stdio, run the runtime."""
+    sock.close()
+    deadline = time.monotonic() + 5.0
+    while os.getppid() != launcher and time.monotonic() < deadline:
+        time.sleep(0.0005)  # the intermediate process is exiting; we are being reparented
+    import ctypes
+
+    ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != launcher:
+        os._exit(1)
+    os.setsid()
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    os.dup2(out_fd, 1)
+    os.dup2(out_fd, 2)
+    os.close(devnull)
+    os.close(out_fd)
+    os.environ.clear()
+    os.environ.update(req["env"])
+    os.chdir(req["cwd"])
+    sys.stdout.reconfigure(line_buffering=True)  # type: ignore[union-attr]
+    import random
+
+    random.seed()
+    code = 1
+    try:
+        from topics.runtime.__main__ import main
+
+        sys.argv = ["python -m topics.runtime", *req["argv"]]
+        code = main(req["argv"])
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except BaseException:  # noqa: BLE001 - report like an interpreter would, then exit
+        import traceback
+
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
+def serve(fd: int, launcher: int) -> None:
+    sock = socket.socket(fileno=fd)
+    import topics.bus  # noqa: F401
+    import topics.runtime.__main__  # noqa: F401 - the point of the zygote
+
+    sock.send(json.dumps({"ready": True}).encode())
+    while True:
+        try:
+            msg, fds, _flags, _addr = socket.recv_fds(sock, 1 << 20, 1)
+        except (ConnectionError, OSError):
+            return
+        if not msg:
+            return  # the launcher closed its end
+        req = json.loads(msg)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        mid = os.fork()
+        if mid == 0:
+            pid = os.fork()
+            if pid == 0:
+                _child(req, fds[0], sock, launcher)
+            sock.send(json.dumps({"id": req["id"], "pid": pid}).encode())
+            os._exit(0)
+        os.close(fds[0])
+        os.waitpid(mid, 0)
+
+
+if __name__ == "__main__":
+    serve(int(sys.argv[1]), int(sys.argv[2]))
