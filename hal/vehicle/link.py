@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import socket
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -57,6 +58,9 @@ class Received:
 
 #: How far back a sequence number may jump before it counts as the sender restarting.
 _RESTART_GAP = 1024
+#: After this long without a datagram from a peer its sequence is forgotten: a restarted
+#: sender (counting from 1 again) is heard at once, not dropped as stale.
+_FORGET_AFTER_S = 1.0
 
 
 class Receiver:
@@ -67,12 +71,13 @@ class Receiver:
         self.peers = {(h, p) for h, p in peers}
         self.accept = set(accept)
         self.stats = LinkStats()
-        self._last: dict[Addr, int] = {}
+        self._last: dict[Addr, tuple[int, float]] = {}  # peer -> (sequence, arrival time)
 
     def _peer_ok(self, addr: Addr) -> bool:
         return (addr[0], addr[1]) in self.peers or (addr[0], 0) in self.peers
 
-    def feed(self, data: bytes, addr: Addr) -> Received | None:
+    def feed(self, data: bytes, addr: Addr, now: float) -> Received | None:
+        """One datagram from `addr` at `now` (seconds, any monotonic clock)."""
         addr = (addr[0], addr[1])
         if not self._peer_ok(addr):
             self.stats.dropped["peer"] += 1
@@ -85,15 +90,15 @@ class Receiver:
         if frame.type not in self.accept:
             self.stats.dropped["unwanted"] += 1
             return None
-        last = self._last.get(addr)
-        if last is not None:
+        last, when = self._last.get(addr, (None, 0.0))
+        if last is not None and now - when <= _FORGET_AFTER_S:
             back = last - frame.sequence
             if 0 <= back < _RESTART_GAP:  # a duplicate or a datagram overtaken by a newer one
                 self.stats.dropped["stale"] += 1
                 return None
             if frame.sequence > last + 1:
                 self.stats.lost += frame.sequence - last - 1
-        self._last[addr] = frame.sequence
+        self._last[addr] = (frame.sequence, now)
         self.stats.received += 1
         return Received(frame.type, frame.sequence, message, addr)
 
@@ -153,7 +158,7 @@ class Link:
         self.stats.sent += 1
 
     def _on_datagram(self, data: bytes, addr: Any) -> None:
-        got = self.receiver.feed(data, addr)
+        got = self.receiver.feed(data, addr, time.monotonic())
         if got is None:
             return
         if self.on_message is not None:

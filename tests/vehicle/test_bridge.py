@@ -45,7 +45,7 @@ def test_breadcrumbs_on_the_bus_drive_the_simulated_vehicle(hub) -> None:
                 {"listen": f"127.0.0.1:{bridge_port}", "controller": f"127.0.0.1:{ctl_port}"}),
         _module(ep, "hal.sim.vehicle_controller:SimVehicleController", "sim_vehicle",
                 {"listen": f"127.0.0.1:{ctl_port}", "send_to": f"127.0.0.1:{bridge_port}",
-                 "origin": list(ORIGIN), "start": [float(lat0), float(lon0), 0.0], "start_speed": 5.0}),
+                 "origin": list(ORIGIN), "start": [float(lat0), float(lon0), 0.0]}),
     ]
     states = bus.subscriber("dex/vehicle/state", maxlen=1000)
     truth = bus.latest("dex/truth/pose", timeout=1.0)
@@ -58,18 +58,17 @@ def test_breadcrumbs_on_the_bus_drive_the_simulated_vehicle(hub) -> None:
     try:
         assert _wait(lambda: truth.get() is not None and bridge_status.get() is not None, 20), \
             "the modules did not come up"
-        end = time.monotonic() + 3.5
+        end = time.monotonic() + 5.0  # from rest: 2.5 s to reach 5 m/s, then 2.5 s at speed
         while time.monotonic() < end:  # the VBIL's 10 Hz
             pub.put(trail.model_copy(update={"stamp": time.time_ns()}))
             time.sleep(0.1)
         got = []
         while (m := states.try_next()) is not None:
             got.append(m)
-        assert len(got) > 100  # 50 Hz through the bridge
+        assert len(got) > 100  # 50 Hz through the bridge (a loaded machine may skip some)
         en = FRAME.to_en([m.latitude for m in got], [m.longitude for m in got])
-        assert en[:, 1].max() > 2.0  # reached the curve
-        moving = [i for i, m in enumerate(got) if m.speed > 4.0]
-        assert max(distance_to_curve(*en[i], lead=LEAD) for i in moving) < 0.10
+        assert en[:, 1].max() > 2.0  # it drove the 10 m lead-in and onto the curve
+        assert max(distance_to_curve(x, y, lead=LEAD) for x, y in en) < 0.10
         pose = truth.get()
         assert pose is not None and pose.source == "sim_vehicle" and pose.speed > 4.0
         assert abs(pose.lateral_error) < 0.10

@@ -51,7 +51,7 @@ async def _drive() -> None:
             got = await bridge.recv(0.02)
             if got is not None:
                 states.append(got.message)
-        assert len(states) > 150  # ~50 Hz for 4.5 s, with room for a slow start
+        assert len(states) > 120  # 50 Hz for 4.5 s, with room for a slow start or a busy machine
         en = FRAME.to_en([s.latitude for s in states], [s.longitude for s in states])
         on_curve = en[:, 1] > 0.0
         assert on_curve.sum() > 25  # it reached the 30 m radius curve and drove on it

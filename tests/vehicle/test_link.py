@@ -100,3 +100,22 @@ def test_any_port_of_a_peer_host_and_sending() -> None:
 
 def test_header_is_twelve_bytes() -> None:
     assert p.HEADER.size == 12 == struct.calcsize("!4sBBHI")
+
+
+def test_receiver_sequence_rules() -> None:
+    from hal.vehicle.link import Receiver
+
+    peer = ("127.0.0.1", 9000)
+    rx = Receiver([peer], [p.MsgType.STATE])
+    st_ = p.WireState(stamp=1, latitude=1.0, longitude=2.0, heading=3.0)
+
+    def feed(seq: int, now: float) -> bool:
+        return rx.feed(p.encode_state(st_, seq), peer, now) is not None
+
+    assert feed(500, 0.0) and feed(503, 0.1)  # 501, 502 lost
+    assert not feed(502, 0.2) and not feed(503, 0.3)  # overtaken, duplicate
+    assert not feed(1, 0.5)  # a jump back soon after: still taken as stale
+    assert feed(1, 1.6)  # silent for over a second: the sender restarted
+    assert feed(2, 1.7) and feed(1, 1.8 + 2.0)
+    assert feed(10**6, 3.9) and feed(5, 4.0)  # a jump back of >= 1024: a restart too
+    assert rx.stats.lost == 2 + (10**6 - 2) and rx.stats.dropped["stale"] == 3
