@@ -26,7 +26,7 @@ def pydantic_problems(exc: ValidationError, tree: Any, prefix: tuple[Any, ...] =
     for err in exc.errors():
         path = (*prefix, *err["loc"])
         has_value = err["type"] != "missing"
-        msg = err["msg"]
+        msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = "unknown setting"
         out.append(Problem(locate(tree, path), dotted(path), msg, err.get("input"), has_value))
@@ -103,7 +103,7 @@ def check_structure(placed: Placed, tree: Any) -> list[Problem]:
     hosts = [(h, ("computers", i, "hostnames", j)) for i, c in comps
              for j, h in enumerate(c.get("hostnames") or []) if isinstance(h, str)]
     problems += _duplicates(hosts, "host", tree)
-    known = [c["name"] for _i, c in comps]
+    known = list(dict.fromkeys(c["name"] for _i, c in comps))
     for m, path in mods:
         if m.computer not in known:
             p = (*path, "computer")

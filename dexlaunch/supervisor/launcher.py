@@ -201,8 +201,14 @@ class Launcher:
             loop.add_signal_handler(sig, self.request_stop)
         if self.zygote is not None:
             self.zygote.attach(loop)
+        try:
+            self.bus = Bus(self._router_config())
+        except Exception as exc:  # noqa: BLE001 - zenoh.ZError: say it plainly, start nothing
+            reason = str(exc).split(" at /")[0]
+            self.emit(None, f"error: cannot open the router on {', '.join(self.place.listen)}: "
+                      f"{reason} (is another launcher of this computer running?)")
+            return 1
         self._make_slots()
-        self.bus = Bus(self._router_config())
         self._declare(self.bus, loop)
         self.emit(None, f"router on {', '.join(self.place.listen)}"
                   + (f", dialing {', '.join(self.place.connect)}" if self.place.connect else ""))

@@ -76,7 +76,10 @@ def serve(fd: int, launcher: int) -> None:
     import topics.bus  # noqa: F401
     import topics.runtime.__main__  # noqa: F401 - the point of the zygote
 
-    sock.send(json.dumps({"ready": True}).encode())
+    try:
+        sock.send(json.dumps({"ready": True}).encode())
+    except OSError:
+        return  # the launcher is gone already (bad manifest, or it stopped)
     while True:
         try:
             msg, fds, _flags, _addr = socket.recv_fds(sock, 1 << 20, 1)
@@ -92,8 +95,10 @@ def serve(fd: int, launcher: int) -> None:
             pid = os.fork()
             if pid == 0:
                 _child(req, fds[0], sock, launcher)
-            sock.send(json.dumps({"id": req["id"], "pid": pid}).encode())
-            os._exit(0)
+            try:
+                sock.send(json.dumps({"id": req["id"], "pid": pid}).encode())
+            finally:
+                os._exit(0)
         os.close(fds[0])
         os.waitpid(mid, 0)
 
