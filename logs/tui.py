@@ -125,6 +125,7 @@ def run_plain(player: Player, out: TextIO, stop: threading.Event) -> None:
 
 def terminal_width() -> int:
     try:
-        return os.get_terminal_size(sys.stdout.fileno()).columns
+        cols = os.get_terminal_size(sys.stdout.fileno()).columns
     except OSError:
         return 80
+    return cols if cols >= 20 else 80  # a pty nobody sized says 0

@@ -45,6 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import signal
     import sys
     import threading
     import time
@@ -64,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
         for r in readers:
             r.close()
         return fail(str(exc))
+    damage_at_open = {r.path: r.damage for r in readers}
     for r in readers:
         if r.damage:
             warn(f"{r.path}: {r.damage}; playing up to there")
@@ -79,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
     clock = (ClockThread(bus.session, lambda: (player.position(), player.rate, player.paused))
              if args.clock else None)
     stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGHUP):  # end cleanly, so the terminal is restored
+        signal.signal(sig, lambda *_: stop.set())
     try:
         time.sleep(max(0.0, args.delay))
         if sys.stdin.isatty() and sys.stdout.isatty():
@@ -96,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
             r.close()
     damaged = [r for r in readers if r.damage]
     for r in damaged:
-        warn(f"{r.path}: {r.damage}; played up to there")
+        if r.damage != damage_at_open[r.path]:
+            warn(f"{r.path}: {r.damage}; played up to there")
     print(f"played {player.sent} messages")
     return 1 if damaged else 0

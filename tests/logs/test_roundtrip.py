@@ -62,8 +62,19 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     assert code == 0, stderr
     assert "Traceback" not in stderr
     assert wait_until(lambda: len(got) >= len(recorded), 5)
-    assert [(t, d) for _, t, d in got] == [(t, d) for t, _, d in recorded]
-    played = np.diff([w for w, _, _ in got])
+    for topic in TOPICS:  # every payload, byte for byte, in order on each topic
+        assert [d for _, t, d in got if t == topic] == [d for t, _, d in recorded if t == topic]
+    # Across topics the order is the recorded one, except that two messages on different
+    # topics recorded less than 2 ms apart may arrive swapped (separate Zenoh publishers).
+    index = {(t, d): k for k, (t, _, d) in enumerate(recorded)}
+    order = [index[(t, d)] for _, t, d in got]
+    for a, b in zip(order, order[1:], strict=False):
+        if b < a:
+            assert recorded[a][1] - recorded[b][1] < 2_000_000, (a, b)
+    arrival = np.empty(len(recorded))
+    for (w, _t, _d), k in zip(got, order, strict=True):
+        arrival[k] = w
+    played = np.diff(arrival)
     original = np.diff([t for _, t, _ in recorded]) / 1e9
     err = np.abs(played - original)
     p95 = float(np.percentile(err, 95))
