@@ -47,6 +47,8 @@ class LidarRoadParams(BaseModel):
     memory: float = Field(25.0, gt=0, description="m: accumulated detections this far behind are dropped")
     max_scans: int = Field(400, ge=1, description="accumulated detections older than this many scans are dropped")
     cluster_gap: float = Field(0.6, gt=0, description="m: lateral gap that separates two lines' points")
+    min_span: float = Field(2.0, gt=0, description="m of road a cluster must cover before it is fitted")
+    short_span: float = Field(6.0, gt=0, description="m: clusters covering less get 1st-order fits (cf. 7.2.3)")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.12, cutoff_far=0.12,
                                                                           min_points=10, count_norm=40))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last scan")
@@ -125,7 +127,11 @@ class LidarRoad:
         return det
 
     def _fit_cluster(self, pts: np.ndarray, kind: int) -> list[Fit]:
-        found = ransac_lines(pts, self.p.ransac, 1, self.rng, source=self.p.name)
+        span = float(np.ptp(pts[:, 1])) if len(pts) else 0.0
+        if span < self.p.min_span:
+            return []  # too little road covered yet: a fit would be extrapolation
+        settings = self.p.ransac if span >= self.p.short_span else self.p.ransac.model_copy(update={"order": 1})
+        found = ransac_lines(pts, settings, 1, self.rng, source=self.p.name)
         out = []
         for fl in found:
             left = float(fl.fit.x_at(0.0)) < 0

@@ -32,14 +32,14 @@ class LidarRoadNode(Module):
         self.cal = cal
         self.core = LidarRoad(self.params.detector)
         self.out = self.output(f"dex/detect/{self.params.detector.name}/lines")
-        self.state = self.input("dex/vehicle/state")
+        self.vehicle = self.input("dex/vehicle/state")
         self.last_stamp: int | None = None
         self.last_scan_stamp = 0
         self.on(f"dex/lidar/{self.params.lidar}/scan", self.on_scan)
         self.every(1.0 / self.params.rate_hz, self.publish)
 
     def on_scan(self, scan: LidarScan) -> None:
-        st = self.state.get()
+        st = self.vehicle.get()
         motion = None
         if st is not None and self.last_stamp is not None and scan.stamp > self.last_stamp:
             motion = motion_between(st.speed, st.yaw_rate, (scan.stamp - self.last_stamp) * 1e-9)

@@ -1,0 +1,118 @@
+"""The detector nodes as real module processes on a real loopback Zenoh session."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from modules.detect_common.drive import scene_lidar
+from modules.detect_common.synthetic import (
+    GroundGrid,
+    dexter_camera,
+    lidar_scan,
+    render,
+    road_lidar,
+    two_lane_road,
+)
+from modules.lanegeom import Fit
+from tests.conftest import REPO
+from topics.bus import ENV_BUS, BusConfig
+from topics.messages import CameraFrame, PhysicalState, PixelEncoding
+
+
+def start(ep: str, entry: str, name: str, params: dict) -> subprocess.Popen[str]:
+    env = dict(os.environ)
+    env[ENV_BUS] = BusConfig(connect=[ep]).to_json()
+    return subprocess.Popen([sys.executable, "-m", "topics.runtime", entry, "--name", name,
+                             "--params", json.dumps(params)], cwd=REPO, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stop(proc: subprocess.Popen[str]) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
+
+
+def wait_for(pred, timeout: float, tick) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        tick()
+        if pred():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_rake_edge_node_reports_the_ego_lines(hub, front_cal_file: Path) -> None:
+    bus, ep = hub
+    cal = dexter_camera().calibration("front_center")
+    road = two_lane_road(offset=-1.8)
+    img = render(road, GroundGrid(cal))
+    frames = bus.publisher("dex/camera/front_center/frame")
+    lines = bus.latest("dex/detect/rake_edge/lines", timeout=5.0)
+    proc = start(ep, "modules.rake_edge.node:RakeEdgeNode", "rake_edge", {"calibration": str(front_cal_file)})
+    seq = [0]
+
+    def tick() -> None:
+        seq[0] += 1
+        frames.put(CameraFrame(stamp=seq[0], camera_id="front_center", encoding=PixelEncoding.BGR8,
+                               width=640, height=480, sequence=seq[0], data=img))
+
+    try:
+        assert wait_for(lambda: lines.get() is not None, 20, tick), "no LineReport from the node"
+        rep = lines.get()
+        assert rep.source == "rake_edge" and rep.camera == "front_center" and rep.stamp >= 1
+        cs = sorted(f.c for f in rep.fits)
+        for true_c in (-1.8, 1.8):  # the ego lane's lines
+            assert min(abs(c - true_c) for c in cs) < 0.2, cs
+        assert all(f.source == "rake_edge" and 0 <= f.confidence <= 1 for f in rep.fits)
+    finally:
+        stop(proc)
+    assert proc.returncode == 0, proc.stdout.read() if proc.stdout else ""
+
+
+def test_lidar_node_finds_curbs_while_driving(hub, lidar_cal_file: Path) -> None:
+    bus, ep = hub
+    cal = road_lidar()
+    world = scene_lidar("nqe_curbs")
+    rng = np.random.default_rng(1)
+    scans = bus.publisher("dex/lidar/road/scan")
+    state = bus.publisher("dex/vehicle/state")
+    lines = bus.latest("dex/detect/lidar_road/lines", timeout=5.0)
+    proc = start(ep, "modules.lidar_road.node:LidarRoadNode", "lidar_road",
+                 {"calibration": str(lidar_cal_file), "rate_hz": 20})
+    stamp = [0]
+
+    def tick() -> None:
+        for _ in range(4):
+            stamp[0] += 13_333_333
+            state.put(PhysicalState(stamp=stamp[0], latitude=41.5, longitude=-81.6, heading=0.0, speed=5.0))
+            scans.put(lidar_scan(world, cal, rng, stamp=stamp[0]))
+
+    def curbs_seen() -> bool:
+        rep = lines.get()
+        return rep is not None and sum(1 for f in rep.fits if f.kind == "curb") == 2
+
+    try:
+        assert wait_for(curbs_seen, 25, tick), (lines.get(), proc.poll())
+        rep = lines.get()
+        for f in rep.fits:
+            fit = Fit(f.a, f.b, f.c)
+            target = {"left_curb": -5.4, "right_curb": 1.8, "left": -1.8}[f.position.value]
+            y = np.linspace(max(f.start, 0.0), f.valid_length, 5)  # where it was measured
+            assert np.abs(fit.x_at(y) - target).max() < 0.15, rep.fits
+    finally:
+        stop(proc)
+    assert proc.returncode == 0, proc.stdout.read() if proc.stdout else ""
