@@ -3,7 +3,8 @@
 Every figure is a ratio to a baseline measured in the same run (the machine is noisy):
 - wire decode of a 200-point trail (validated) / plain msgpack.unpackb of the same bytes;
 - wire encode / the bus codec's encode of the same Breadcrumbs message;
-- UDP round trip through two Links (decode + peer checks) / raw socket sendto-recvfrom;
+- UDP round trip through two Links (decode + peer checks) / the same ping-pong on bare asyncio
+  datagram endpoints, and / blocking sockets;
 - controller core: simulated seconds per wall second (real-time factor), and one pursuit
   step / one bare bicycle step;
 - RNDF parse + check of the DARPA sample / splitting the same file into tokens.
@@ -102,11 +103,40 @@ def _raw_rtt(data: bytes, n: int) -> float:
     return dt * 1e6
 
 
+class _Echo(asyncio.DatagramProtocol):
+    """A bare asyncio endpoint: the event-loop part of the Link, without decode or checks."""
+
+    def __init__(self) -> None:
+        self.queue: asyncio.Queue[bytes] = asyncio.Queue()
+
+    def datagram_received(self, data: bytes, addr: object) -> None:
+        self.queue.put_nowait(data)
+
+
+async def _asyncio_rtt(data: bytes, n: int) -> float:
+    loop = asyncio.get_running_loop()
+    ta, pa = await loop.create_datagram_endpoint(_Echo, local_addr=("127.0.0.1", 0))
+    tb, pb = await loop.create_datagram_endpoint(_Echo, local_addr=("127.0.0.1", 0))
+    a_addr, b_addr = ta.get_extra_info("sockname"), tb.get_extra_info("sockname")
+    t0 = time.perf_counter()
+    for _ in range(n):
+        ta.sendto(data, b_addr)
+        await asyncio.wait_for(pb.queue.get(), 2.0)
+        tb.sendto(data, a_addr)
+        await asyncio.wait_for(pa.queue.get(), 2.0)
+    dt = (time.perf_counter() - t0) / n
+    ta.close()
+    tb.close()
+    return dt * 1e6
+
+
 def bench_udp() -> dict[str, float]:
     data = p.encode_breadcrumbs(trail(), 1)
     link = min(asyncio.run(_link_rtt(data, 500)) for _ in range(3))
+    bare = min(asyncio.run(_asyncio_rtt(data, 500)) for _ in range(3))
     raw = min(_raw_rtt(data, 500) for _ in range(3))
-    return {"link_rtt_us": round(link, 1), "link_rtt_vs_raw_socket": round(link / raw, 2)}
+    return {"link_rtt_us": round(link, 1), "link_rtt_vs_bare_asyncio": round(link / bare, 2),
+            "link_rtt_vs_blocking_socket": round(link / raw, 2)}
 
 
 def bench_controller() -> dict[str, float]:

@@ -180,18 +180,25 @@ def encode_breadcrumbs(msg: WireBreadcrumbs, sequence: int) -> bytes:
 
 
 def breadcrumbs_from_body(body: dict[str, Any]) -> WireBreadcrumbs:
-    lat, lon, speed = array_field(body, "lat"), array_field(body, "lon"), array_field(body, "speed")
-    n = len(lat)
-    if not 1 <= n <= MAX_POINTS:
-        raise ProtocolError("malformed", f"{n} points; a trail has 1..{MAX_POINTS}")
-    if len(lon) != n or len(speed) != n:
-        raise ProtocolError("malformed", f"lat/lon/speed lengths differ ({n}, {len(lon)}, {len(speed)})")
-    if np.any(np.abs(lat) > 90) or np.any(np.abs(lon) > 180):
+    raw = [get_field(body, key, bytes) for key in ("lat", "lon", "speed")]
+    sizes = {len(r) for r in raw}
+    if len(sizes) != 1:
+        raise ProtocolError("malformed", f"lat/lon/speed lengths differ ({', '.join(str(len(r) // 8) for r in raw)})")
+    size = sizes.pop()
+    n = size // 8
+    if size % 8 or not 1 <= n <= MAX_POINTS:
+        raise ProtocolError("malformed", f"{size} bytes per array; a trail has 1..{MAX_POINTS} float64 points")
+    # One buffer, two reductions: NaN and inf show up in the min/max, and so do range errors.
+    arr = np.frombuffer(b"".join(raw), dtype="<f8").reshape(3, n)
+    lo, hi = arr.min(axis=1), arr.max(axis=1)
+    if not all(math.isfinite(v) for v in (*lo, *hi)):
+        raise ProtocolError("malformed", "non-finite point values")
+    if lo[0] < -90 or hi[0] > 90 or lo[1] < -180 or hi[1] > 180:
         raise ProtocolError("malformed", "latitude/longitude out of range")
-    if np.any(speed < 0):
+    if lo[2] < 0:
         raise ProtocolError("malformed", "negative speed limit")
     return WireBreadcrumbs(
-        stamp=int_field(body, "stamp"), latitude=lat, longitude=lon, speed_limit=speed,
+        stamp=int_field(body, "stamp"), latitude=arr[0], longitude=arr[1], speed_limit=arr[2],
         lane_width=num_field(body, "lane_width", 0.1, 100.0), segment_id=int_field(body, "segment", 0),
         lane_id=int_field(body, "lane", 0), path_id=int_field(body, "path", 0),
     )
