@@ -126,6 +126,8 @@ def _info_mdf(args: argparse.Namespace) -> int:
 def _draw(args: argparse.Namespace) -> int:
     if args.width < 200:
         return _fail(f"--width {args.width}: must be at least 200 pixels")
+    if args.output.suffix.lower() != ".png":
+        return _fail(f"-o {args.output}: the output must be a .png file")
     rndf = _load(args.file)
     if isinstance(rndf, int):
         return rndf
@@ -135,8 +137,6 @@ def _draw(args: argparse.Namespace) -> int:
     from modules.roadnet.draw import draw_graph
 
     img = draw_graph(RoadGraph(rndf), width=args.width, labels=not args.no_labels)
-    if args.output.suffix.lower() != ".png":
-        return _fail(f"-o {args.output}: the output must be a .png file")
     try:
         ok = cv2.imwrite(str(args.output), img)
     except cv2.error as exc:

@@ -24,22 +24,27 @@ _TEXT = (0, 0, 0)
 _FONT = cv2.FONT_HERSHEY_SIMPLEX
 
 
+#: Height of the strip under the map that holds the scale bar and the legend, px.
+_FOOTER = 110
+
+
 class _View:
-    """Metres east/north to pixels, north up."""
+    """Metres east/north to pixels, north up, with a footer strip below the map."""
 
     def __init__(self, lo: NDArray, hi: NDArray, width: int, margin: int) -> None:
         span = np.maximum(hi - lo, 1.0)
         self.scale = (width - 2 * margin) / span[0]
-        self.height = int(np.ceil(span[1] * self.scale)) + 2 * margin
-        if self.height > 2 * width:  # a tall course: fit the height instead
+        map_h = int(np.ceil(span[1] * self.scale))
+        if map_h > 2 * width:  # a tall course: fit the height instead
             self.scale = (2 * width - 2 * margin) / span[1]
-            self.height = 2 * width
+            map_h = 2 * width - 2 * margin
+        self.height = map_h + 2 * margin + _FOOTER
         self.width, self.lo, self.margin = width, lo, margin
 
     def px(self, en: NDArray) -> NDArray[np.int32]:
         en = np.atleast_2d(en)
         x = self.margin + (en[:, 0] - self.lo[0]) * self.scale
-        y = self.height - self.margin - (en[:, 1] - self.lo[1]) * self.scale
+        y = self.height - _FOOTER - self.margin - (en[:, 1] - self.lo[1]) * self.scale
         return np.round(np.stack([x, y], axis=1)).astype(np.int32)
 
 
@@ -52,7 +57,7 @@ def _label(img: NDArray, text: str, at: NDArray, color: tuple[int, int, int], si
 def _scale_bar(img: NDArray, view: _View) -> None:
     target = view.width / 5 / view.scale  # about a fifth of the picture
     length = max(v for v in (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000) if v <= max(target, 1))
-    x0, y0 = view.margin, view.height - view.margin // 2
+    x0, y0 = view.margin, view.height - _FOOTER // 2
     x1 = x0 + int(round(length * view.scale))
     cv2.rectangle(img, (x0, y0 - 4), (x1, y0), _TEXT, -1)
     cv2.putText(img, f"{length} m", (x0, y0 - 8), _FONT, 0.5, _TEXT, 1, cv2.LINE_AA)
@@ -110,7 +115,7 @@ def draw_graph(graph: RoadGraph, width: int = 1600, labels: bool = True) -> NDAr
 
 
 def _legend(img: NDArray) -> None:
-    x, y = img.shape[1] - 170, img.shape[0] - 110
+    x, y = img.shape[1] - 170, img.shape[0] - _FOOTER + 14
     cv2.rectangle(img, (x - 8, y - 14), (img.shape[1] - 6, y + 88), _BG, -1)
     cv2.rectangle(img, (x - 8, y - 14), (img.shape[1] - 6, y + 88), _TEXT, 1)
     items = [("lane centreline", _CENTRE), ("exit", _EXIT), ("stop", _STOP), ("checkpoint", _CHECK),
