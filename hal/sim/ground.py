@@ -125,6 +125,40 @@ class _Canvas:
         if keep.any():
             cv2.fillPoly(mask, list(quads[keep]), 255, cv2.LINE_AA, SHIFT)
 
+    def band(self, mask: NDArray[np.uint8], pts: NDArray[np.float64], width_m: float) -> None:
+        """A band of `width_m` centred on a polyline with exact box-filtered edges: a cell's
+        coverage is 0.5 + (half width - distance) in cells, clipped to 0..1. So, sampled
+        bilinearly, the half-level crossing is exactly on the band's edge (cv2's anti-aliased
+        fills spread about half a cell outwards)."""
+        res = self.geo.res
+        c = self.geo.to_cells(pts)
+        c[:, 1] -= self.r0
+        half = width_m / 2 / res
+        h, w = self.shape
+        for k in range(0, max(1, len(c) - 1), 8):
+            seg = c[k:k + 9]
+            lo = np.floor(seg.min(axis=0) - half - 2).astype(int)
+            hi = np.ceil(seg.max(axis=0) + half + 2).astype(int)
+            x0, y0 = max(lo[0], 0), max(lo[1], 0)
+            x1, y1 = min(hi[0], w), min(hi[1], h)
+            if x0 >= x1 or y0 >= y1:
+                continue
+            yy, xx = np.mgrid[y0:y1, x0:x1]
+            q = np.stack([xx.ravel(), yy.ravel()], axis=1).astype(float)
+            a, b = seg[:-1], seg[1:]
+            if len(a) == 0:
+                a, b = seg, seg
+            ab = b - a
+            l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12)
+            rel = q[:, None, :] - a[None]
+            t = np.clip(np.einsum("kij,ij->ki", rel, ab) / l2, 0.0, 1.0)
+            dx = rel[..., 0] - t * ab[:, 0]
+            dy = rel[..., 1] - t * ab[:, 1]
+            dist = np.sqrt(dx * dx + dy * dy).min(axis=1)
+            cov = np.clip(0.5 + half - dist, 0.0, 1.0).reshape(yy.shape)
+            view = mask[y0:y1, x0:x1]
+            np.maximum(view, np.round(cov * 255).astype(np.uint8), out=view)
+
     def line(self, mask: NDArray[np.uint8], pts: NDArray[np.float64], width_m: float) -> None:
         """A band of `width_m` centred on a polyline, drawn as a strip (exact edges)."""
         n = _normals(pts)
@@ -143,8 +177,11 @@ def _cell_noise(geo: RasterGeometry, canvas: _Canvas, tile: NDArray[np.float32])
 class GroundBuilder:
     """Draws the ground of a world, stripe by stripe."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, textured: bool = True) -> None:
+        """`textured=False` leaves out grain, blotches, cracks and shadows: flat colours, for
+        checking geometry to a fraction of a pixel."""
         self.world = world
+        self.textured = textured
         self.geo = raster_geometry(world)
         res = self.geo.res
         seed = world.scenario.seeds.world
@@ -180,7 +217,9 @@ class GroundBuilder:
             m = mask.astype(np.float32) / 255.0
             if blur > 0:
                 m = cv2.GaussianBlur(m, (0, 0), blur / self.geo.res)
-            if surface is COBBLE:
+            if not self.textured:
+                tex = np.zeros((1, 1, 1), np.float32)
+            elif surface is COBBLE:
                 tex = self._cobble(cv)[..., None] * 22.0 + fine[..., None] * 6.0
             else:
                 tex = fine[..., None] * surface.grain + mid[..., None] * surface.patches
@@ -189,9 +228,9 @@ class GroundBuilder:
             img = img * (1 - m3) + col * m3
             ref = ref * (1 - m) + surface.reflectivity * m
             cover = np.maximum(cover, m)
-        img += self._cracks(cv)[..., None] * -45.0
-        shade = 1.0 - self.light.shadow_depth * self.features.shadows(cv, self.geo.res)
-        img *= shade[..., None]
+        if self.textured:
+            img += self._cracks(cv)[..., None] * -45.0
+            img *= (1.0 - self.light.shadow_depth * self.features.shadows(cv, self.geo.res))[..., None]
         return np.clip(img, 0, 255).astype(np.uint8), np.clip(ref, 0, 255).astype(np.uint8)
 
     def _cobble(self, cv: _Canvas) -> NDArray[np.float32]:
@@ -203,6 +242,22 @@ class GroundBuilder:
             p = cv.px(poly)
             cv2.polylines(mask, [p], False, 255, 1, cv2.LINE_AA, SHIFT)
         return mask.astype(np.float32) / 255.0
+
+
+@dataclass(frozen=True)
+class PaintLine:
+    """One painted stripe: its centre polyline (east, north), width, colour and kind."""
+
+    points: NDArray[np.float64]
+    width: float
+    surface: Surface
+    kind: str  # edge | center
+    lane: object
+
+
+def paint_lines(world: World) -> list[PaintLine]:
+    """Every stripe painted on the world's ground (ground truth for tests and TrueLanes)."""
+    return _Features(world).paint
 
 
 _WHITE = Surface((235, 238, 240), 4.0, 3.0, PAINT_REFLECTIVITY)
@@ -222,8 +277,10 @@ class _Features:
         away = np.radians(light.sun_azimuth + 180.0)
         self.shadow_dir = np.array([np.sin(away), np.cos(away)])
         self.shadow_len = 1.0 / np.tan(np.radians(light.sun_elevation))  # per m of height
+        self.paint: list[PaintLine] = []
         for lane in world.lanes.values():
             self._decorate(lane, rng)
+            self.paint.extend(self._paint_lines(lane))
 
     def _decorate(self, lane: TrueLane, rng: np.random.Generator) -> None:
         pre = lane.preset
@@ -268,8 +325,8 @@ class _Features:
             self._road(cv, lane, layer)
         for lane in lanes:
             self._curb_barrier(cv, lane, layer)
-        for lane in lanes:
-            self._paint(cv, lane, layer)
+        for line in self.paint:
+            cv.band(layer(f"paint:{line.kind}", line.surface, 0.0), line.points, line.width)
         return list(out.values())
 
     def _road(self, cv: _Canvas, lane: TrueLane, layer) -> None:
@@ -319,28 +376,31 @@ class _Features:
         if pre.barrier_offset > 0:
             self._outer_band(cv, lane, layer("barrier", CONCRETE, 0.0), pre.barrier_offset, pre.barrier_width)
 
-    def _paint(self, cv: _Canvas, lane: TrueLane, layer) -> None:
+    def _paint_lines(self, lane: TrueLane) -> list[PaintLine]:
+        """The painted stripes of a lane: outer edge lines (white) and the centre line between
+        opposing lanes (drawn by the segment's first lane only, so it is drawn once)."""
         pre = lane.preset
         s = lane.curve.s
         painted = s <= pre.paint_fraction * s[-1] + 1e-9
         n = _normals(lane.points)
         half = lane.widths / 2
         pw = pre.paint_width
+        out: list[PaintLine] = []
         if pre.paint_edges:
-            mask = layer("paint_white", _WHITE, 0.0)
             off = half - EDGE_LINE_INSET - pw / 2
             for side, inner in ((-1.0, lane.left_inner), (1.0, lane.right_inner)):
                 for a, b in _runs(painted & ~inner):
-                    cv.line(mask, lane.points[a:b + 1] + side * n[a:b + 1] * off[a:b + 1, None], pw)
-        if pre.paint_center and lane.id.b == min(lid.b for lid in self.world.lanes if lid.a == lane.id.a):
+                    pts = lane.points[a:b + 1] + side * n[a:b + 1] * off[a:b + 1, None]
+                    out.append(PaintLine(pts, pw, _WHITE, "edge", lane.id))
+        first = min(lid.b for lid in self.world.lanes if lid.a == lane.id.a)
+        if pre.paint_center and lane.id.b == first:
             colour = Surface(pre.center_color, 4.0, 3.0, PAINT_REFLECTIVITY)
-            mask = layer("paint_center", colour, 0.0)
-            on = painted
-            if pre.center_dashed:
-                on = on & ((s % (DASH_ON + DASH_OFF)) < DASH_ON)
+            on = painted & ((s % (DASH_ON + DASH_OFF)) < DASH_ON) if pre.center_dashed else painted
             for side, inner in ((-1.0, lane.left_inner), (1.0, lane.right_inner)):
                 for a, b in _runs(on & inner):
-                    cv.line(mask, lane.points[a:b + 1] + side * n[a:b + 1] * half[a:b + 1, None], pw)
+                    pts = lane.points[a:b + 1] + side * n[a:b + 1] * half[a:b + 1, None]
+                    out.append(PaintLine(pts, pw, colour, "center", lane.id))
+        return out
 
     def shadows(self, cv: _Canvas, res: float) -> NDArray[np.float32]:
         mask = cv.mask()

@@ -16,7 +16,7 @@ import numpy as np
 from hal.sim.ground import GroundBuilder, GroundRaster, RasterGeometry
 from hal.sim.world import World
 
-VERSION = 3  # bump when the drawing changes
+VERSION = 5  # bump when the drawing changes
 
 
 def cache_dir() -> Path:
