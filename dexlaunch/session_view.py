@@ -66,11 +66,12 @@ def collect(connect: list[str], wait_s: float = 1.3) -> SessionView:
         if st.pid != 0:
             launcher_says.pop(key, None)  # the module is back: its own status wins
 
+    sub = declare_decoding(bus.session, "dex/status/*", ModuleStatus, on_status)
     try:
-        bus._owned.append(declare_decoding(bus.session, "dex/status/*", ModuleStatus, on_status))
         time.sleep(wait_s)
         alive = _tokens(bus, ALIVE_PREFIX, 1.0)
         launchers = sorted(c for c, _ in _tokens(bus, LAUNCHER_PREFIX, 1.0))
         return SessionView(merge(alive, dict(statuses), dict(launcher_says)), launchers)
     finally:
+        sub.undeclare()
         bus.close()

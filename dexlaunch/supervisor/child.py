@@ -44,7 +44,7 @@ async def spawn(spec: ModuleSpec, bus: BusConfig, restarts: int,
                 zygote: Zygote | None = None) -> asyncio.subprocess.Process | ForkedProcess:
     """The module's process: forked by the zygote when there is one, else a fresh interpreter."""
     argv, env = module_argv(spec, restarts), module_env(spec, bus)
-    if zygote is not None:
+    if zygote is not None and await zygote.usable():
         return await zygote.spawn(argv[3:], env, os.getcwd())
     return await asyncio.create_subprocess_exec(
         *argv, env=env, stdin=asyncio.subprocess.DEVNULL,

@@ -76,6 +76,7 @@ class Zygote:
         self._ids = itertools.count(1)
         self._waiting: dict[int, asyncio.Future[int]] = {}
         self._ready: asyncio.Future[bool] | None = None
+        self._preloaded: asyncio.Future[bool] | None = None
 
     @classmethod
     def launch(cls) -> Zygote:
@@ -95,10 +96,25 @@ class Zygote:
         ours.setblocking(False)
         return cls(ours, proc)
 
-    def attach(self, loop: asyncio.AbstractEventLoop) -> None:
+    def attach(self, loop: asyncio.AbstractEventLoop, preload: list[str] | None = None) -> None:
+        """Start serving on `loop`; `preload` entry modules are imported before any fork."""
         assert self._sock is not None
         self._ready = loop.create_future()
+        self._preloaded = loop.create_future()
         loop.add_reader(self._sock.fileno(), self._on_reply)
+        if preload:
+            self._sock.send(json.dumps({"preload": preload}).encode())
+        else:
+            self._preloaded.set_result(True)
+
+    async def usable(self) -> bool:
+        """Ready, and single-threaded after the preload (else forking it is not safe)."""
+        assert self._ready is not None and self._preloaded is not None
+        try:
+            ok = await asyncio.wait_for(asyncio.shield(self._ready), 30)
+            return ok and await asyncio.wait_for(asyncio.shield(self._preloaded), 60)
+        except TimeoutError:
+            return False
     def _on_reply(self) -> None:
         assert self._sock is not None
         try:
@@ -112,19 +128,20 @@ class Zygote:
             for fut in self._waiting.values():
                 if not fut.done():
                     fut.set_exception(RuntimeError("zygote exited"))
-            if self._ready is not None and not self._ready.done():
-                self._ready.set_result(False)
+            for f in (self._ready, self._preloaded):
+                if f is not None and not f.done():
+                    f.set_result(False)
             return
         msg = json.loads(data)
         if msg.get("ready") and self._ready is not None and not self._ready.done():
             self._ready.set_result(True)
+        elif "preloaded" in msg and self._preloaded is not None and not self._preloaded.done():
+            self._preloaded.set_result(msg.get("threads", 1) <= 1)
         elif (fut := self._waiting.pop(msg.get("id", -1), None)) is not None and not fut.done():
             fut.set_result(int(msg["pid"]))
 
     async def spawn(self, argv: list[str], env: dict[str, str], cwd: str) -> ForkedProcess:
-        assert self._sock is not None and self._ready is not None
-        if not await asyncio.wait_for(asyncio.shield(self._ready), 30):
-            raise RuntimeError("zygote failed to start")
+        assert self._sock is not None
         loop = asyncio.get_running_loop()
         rid = next(self._ids)
         fut: asyncio.Future[int] = loop.create_future()

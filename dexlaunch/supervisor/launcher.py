@@ -76,6 +76,7 @@ class Launcher:
         self.zygote = zygote
         self.started_at = time.monotonic()
         self.bus: Bus | None = None
+        self._decls: list[Any] = []  # raw Zenoh subscribers, undeclared before the bus closes
 
     # ---- set-up ------------------------------------------------------------------------------
     def _router_config(self) -> BusConfig:
@@ -111,12 +112,13 @@ class Launcher:
         def on_alive(sample: Any) -> None:
             loop.call_soon_threadsafe(self._on_alive, str(sample.key_expr), str(sample.kind))
 
-        bus._owned.append(declare_decoding(bus.session, "dex/status/*", ModuleStatus, on_status))
-        bus._owned.append(declare_decoding(bus.session, "dex/control/launch", LaunchControl,
-                                           on_control))
         live = bus.session.liveliness()
-        bus._owned.append(live.declare_subscriber(f"{ALIVE_PREFIX}/**", on_alive, history=True))
-        bus._owned.append(live.declare_subscriber(f"{ATTACH_PREFIX}/**", on_alive, history=True))
+        self._decls += [
+            declare_decoding(bus.session, "dex/status/*", ModuleStatus, on_status),
+            declare_decoding(bus.session, "dex/control/launch", LaunchControl, on_control),
+            live.declare_subscriber(f"{ALIVE_PREFIX}/**", on_alive, history=True),
+            live.declare_subscriber(f"{ATTACH_PREFIX}/**", on_alive, history=True),
+        ]
         for comp in self.place.computers:
             bus.token(launcher_key(comp.name))
 
@@ -200,7 +202,8 @@ class Launcher:
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, self.request_stop)
         if self.zygote is not None:
-            self.zygote.attach(loop)
+            entries = {m.entry.partition(":")[0] for m in self.place.modules}
+            self.zygote.attach(loop, sorted(entries))
         try:
             self.bus = Bus(self._router_config())
         except Exception as exc:  # noqa: BLE001 - zenoh.ZError: say it plainly, start nothing
@@ -225,6 +228,8 @@ class Launcher:
         for h in helpers:
             h.cancel()
         await asyncio.gather(*helpers, return_exceptions=True)
+        for d in self._decls:
+            d.undeclare()
         self.bus.close()
         if self.zygote is not None:
             self.zygote.close()

@@ -12,8 +12,11 @@ and the launcher is a child subreaper (PR_SET_CHILD_SUBREAPER), so the module is
 the launcher, which waits for it through a pidfd. The module makes itself a session leader and
 sets PR_SET_PDEATHSIG=SIGKILL once its parent is the launcher: it dies with the launcher.
 
-Protocol (SOCK_SEQPACKET): the launcher sends {"id", "argv", "env", "cwd"} with the write end of
-the module's output pipe as an SCM_RIGHTS fd; the forked module answers {"id", "pid"}.
+Protocol (SOCK_SEQPACKET): the zygote says {"ready"} once it has imported the runtime. The
+launcher may send {"preload": [module, ...]}: the zygote imports the entry modules too (a camera
+detector's cv2 alone costs 0.25 s) and answers {"preloaded", "threads"}. For each module the
+launcher sends {"id", "argv", "env", "cwd"} with the write end of the module's output pipe as an
+SCM_RIGHTS fd; the forked module answers {"id", "pid"}.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ PR_SET_PDEATHSIG = 1
 def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
     """In the module process: become the launcher's, rewire stdio, run the runtime."""
     sock.close()
+    signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote ignores it; a module must not
     deadline = time.monotonic() + 5.0
     while os.getppid() != launcher and time.monotonic() < deadline:
         time.sleep(0.0005)  # the intermediate process is exiting; we are being reparented
@@ -71,8 +75,33 @@ def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
         os._exit(code)
 
 
+def threads() -> int:
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return 1
+
+
+def preload(modules: list[str]) -> dict:
+    """Import the manifest's entry modules (cv2 and all) once, for every fork to share.
+
+    A module that starts a thread at import would make forking unsafe: the answer says how
+    many threads there are, and the launcher stops using the zygote if there is more than one.
+    """
+    import importlib
+
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - `check` reports broken entries; the fork will too
+            pass
+    return {"preloaded": len(modules), "threads": threads()}
+
+
 def serve(fd: int, launcher: int) -> None:
     sock = socket.socket(fileno=fd)
+    # The intermediate processes are reaped by the kernel: the next fork need not wait for one.
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)
     import topics.bus  # noqa: F401
     import topics.runtime.__main__  # noqa: F401 - the point of the zygote
 
@@ -88,6 +117,9 @@ def serve(fd: int, launcher: int) -> None:
         if not msg:
             return  # the launcher closed its end
         req = json.loads(msg)
+        if "preload" in req:
+            sock.send(json.dumps(preload(req["preload"])).encode())
+            continue
         sys.stdout.flush()
         sys.stderr.flush()
         mid = os.fork()
@@ -100,7 +132,6 @@ def serve(fd: int, launcher: int) -> None:
             finally:
                 os._exit(0)
         os.close(fds[0])
-        os.waitpid(mid, 0)
 
 
 if __name__ == "__main__":

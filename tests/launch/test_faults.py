@@ -7,6 +7,8 @@ import signal
 import time
 from pathlib import Path
 
+import pytest
+
 from dexlaunch.session_view import collect
 from tests.conftest import free_port
 from tests.launch.helpers import (
@@ -86,13 +88,14 @@ def test_kill9_crash_loop_watchdog_then_sigint(tmp_path: Path) -> None:
         la.close()
 
 
-def test_sigkill_of_the_launcher_leaves_no_orphans(tmp_path: Path) -> None:
+@pytest.mark.parametrize("how", ["zygote", "exec"])
+def test_sigkill_of_the_launcher_leaves_no_orphans(tmp_path: Path, how: str) -> None:
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"
     man = write_manifest(tmp_path / "orphans.yaml", f"orph{port}", [{"name": "pc", "listen": [ep]}], [
         {"name": f"t{i}", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
          "params": {"rate_hz": 5}} for i in range(3)])
-    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    la = LauncherProc(man, *(["--no-zygote"] if how == "exec" else []), log_dir=tmp_path / "logs")
     try:
         assert wait_until(lambda: la.text().count(": running") == 3, 20), la.text()
         pids = [p for ps in la.started().values() for p in ps]
