@@ -10,9 +10,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from dexlaunch.client import open_client
 from dexlaunch.rows import status_row
 from dexlaunch.status_table import Row
-from topics.bus import Bus, BusConfig
+from topics.bus import Bus
 from topics.bus.subscriber import declare_decoding
 from topics.messages import ModuleState, ModuleStatus
 from topics.runtime import ALIVE_PREFIX
@@ -56,7 +57,7 @@ def merge(alive: list[tuple[str, str]], statuses: dict[tuple[str, str], ModuleSt
 
 
 def collect(connect: list[str], wait_s: float = 1.3) -> SessionView:
-    bus = Bus(BusConfig(mode="client", listen=[], connect=connect))
+    bus = open_client(connect)
     statuses: dict[tuple[str, str], ModuleStatus] = {}
     launcher_says: dict[tuple[str, str], ModuleStatus] = {}
 

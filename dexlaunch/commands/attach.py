@@ -33,11 +33,11 @@ def run(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from dexlaunch.attach import Attach, AttachError, parse_overrides
+    from dexlaunch.client import NoLauncher, open_client
     from dexlaunch.errors import report_manifest_error
     from dexlaunch.manifest import ManifestError, load_manifest
     from dexlaunch.supervisor.launcher import local_endpoint
-    from topics.bus import Bus, BusConfig
-    from topics.runtime import load_entry
+    from topics.runtime import EntryError, load_entry
 
     try:
         man = load_manifest(args.manifest)
@@ -52,16 +52,23 @@ def run(args: argparse.Namespace) -> int:
     try:
         params = {**spec.params, **parse_overrides(args.param)}
         load_entry(spec.entry).Params.model_validate(params)
-    except AttachError as exc:
+    except (AttachError, EntryError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except ValidationError as exc:
-        print(f"error: --param for {spec.name} ({spec.entry}): {exc}", file=sys.stderr)
+        for err in exc.errors():
+            where = ".".join(str(p) for p in err["loc"])
+            print(f"error: {spec.name} ({spec.entry}) parameter {where}: {err['msg']} "
+                  f"(value: {err.get('input')!r})", file=sys.stderr)
         return 2
     comp = man.computer(spec.computer)
     connect = args.connect or [local_endpoint(ep) for ep in comp.listen]
     att = Attach(spec, params, connect, shm=comp.shm)
-    bus = Bus(BusConfig(mode="client", listen=[], connect=connect))
+    try:
+        bus = open_client(connect)
+    except NoLauncher as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     try:
         try:
             att.take_slot(bus)

@@ -52,10 +52,15 @@ def run(args: argparse.Namespace) -> int:
         if eps:
             print(f"error: {eps}", file=sys.stderr)
         return 2
+    from dexlaunch.client import NoLauncher
     from dexlaunch.session_view import collect
     from dexlaunch.status_table import render
 
-    view = collect(eps, args.wait)
+    try:
+        view = collect(eps, args.wait)
+    except NoLauncher as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     if args.json:
         print(json.dumps({"launchers": view.launchers,
                           "modules": [r.to_json() for r in view.rows]}))

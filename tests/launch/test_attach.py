@@ -63,3 +63,22 @@ def test_attach_takes_over_the_slot_and_hands_it_back(tmp_path: Path) -> None:
             att.wait(timeout=5)
         bus.close()
         la.close()
+
+
+def test_user_errors_of_attach_and_ps_are_plain(tmp_path: Path) -> None:
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "none.yaml", "none", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc"}])
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([PY, "-m", "dexlaunch", *args], cwd=REPO, capture_output=True,
+                              text=True, timeout=30)
+
+    bad = run("attach", str(man), "tick", "--param", "rate_hz=fast")
+    assert bad.returncode == 2 and "parameter rate_hz" in bad.stderr and "'fast'" in bad.stderr
+    unknown = run("attach", str(man), "nobody")
+    assert unknown.returncode == 2 and "no module 'nobody'" in unknown.stderr
+    alone = run("ps", str(man))  # no launcher is running
+    assert alone.returncode == 1 and "no launcher reachable" in alone.stderr
+    for out in (bad, unknown, alone):
+        assert "Traceback" not in out.stderr
