@@ -29,6 +29,7 @@ import sys
 import time
 
 PR_SET_PDEATHSIG = 1
+PR_SET_NAME = 15
 
 
 def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
@@ -40,7 +41,11 @@ def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
         time.sleep(0.0005)  # the intermediate process is exiting; we are being reparented
     import ctypes
 
-    ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    libc = ctypes.CDLL(None)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    argv = req["argv"]
+    name = argv[argv.index("--name") + 1] if "--name" in argv[:-1] else "module"
+    libc.prctl(PR_SET_NAME, ctypes.c_char_p(f"dex:{name}"[:15].encode()), 0, 0, 0)  # for top/ps
     if os.getppid() != launcher:
         os._exit(1)
     os.setsid()
