@@ -213,10 +213,16 @@ class GroundBuilder:
         ref = np.zeros(cv.shape, np.float32)
         cover = np.zeros(cv.shape, np.float32)
         # Painter's order: shoulder first, each later layer over the ones before.
-        for surface, mask, blur in layers:
+        for surface, mask, blur, ragged in layers:
             m = mask.astype(np.float32) / 255.0
             if blur > 0:
                 m = cv2.GaussianBlur(m, (0, 0), blur / self.geo.res)
+            if ragged > 0 and self.textured:
+                # Overgrown edges: blotchy noise decides where grass has crept over the road.
+                # Strongest within a metre or so of the edge, a few tufts elsewhere.
+                wide = cv2.GaussianBlur(m, (0, 0), 0.6 / self.geo.res)
+                zone = 0.3 + 4.0 * wide * (1.0 - wide)
+                m = np.clip((m - 0.5) * 3.0 + 0.5 + ragged * zone * (1.6 * mid + 0.6 * fine), 0.0, 1.0)
             if not self.textured:
                 tex = np.zeros((1, 1, 1), np.float32)
             elif surface is COBBLE:
@@ -306,13 +312,13 @@ class _Features:
             base = lane.points[i] + n[i] * side * (lane.widths[i] / 2 + rng.uniform(1.0, 3.0))
             self.poles.append((base, base + self.shadow_dir * rng.uniform(5.0, 9.0) * self.shadow_len))
 
-    def layers(self, cv: _Canvas) -> list[tuple[Surface, NDArray[np.uint8], float]]:
-        """(surface, mask, blur m) in drawing order."""
-        out: dict[str, tuple[Surface, NDArray[np.uint8], float]] = {}
+    def layers(self, cv: _Canvas) -> list[tuple[Surface, NDArray[np.uint8], float, float]]:
+        """(surface, mask, blur m, raggedness 0..1) in drawing order."""
+        out: dict[str, tuple[Surface, NDArray[np.uint8], float, float]] = {}
 
-        def layer(key: str, surface: Surface, blur: float) -> NDArray[np.uint8]:
+        def layer(key: str, surface: Surface, blur: float, ragged: float = 0.0) -> NDArray[np.uint8]:
             if key not in out:
-                out[key] = (surface, cv.mask(), blur)
+                out[key] = (surface, cv.mask(), blur, ragged)
             return out[key][1]
 
         lanes = list(self.world.lanes.values())
@@ -344,7 +350,7 @@ class _Features:
         right = lane.points + n * np.where(lane.right_inner, half + 0.2, half - ragged)[:, None]
         surface = GRAVEL if pre.gravel_segments and lane.segment % 2 == 0 else pre.road
         key = "gravel" if surface is GRAVEL else f"road:{pre.name}"
-        mask = layer(key, surface, pre.edge_soft)
+        mask = layer(key, surface, pre.edge_soft, min(1.0, pre.edge_ragged))
         cv.strip(mask, left, right)
         if pre.cobble_fraction > 0:
             period = 60.0

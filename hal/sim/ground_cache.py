@@ -16,7 +16,8 @@ import numpy as np
 from hal.sim.ground import GroundBuilder, GroundRaster, RasterGeometry
 from hal.sim.world import World
 
-VERSION = 5  # bump when the drawing changes
+VERSION = 6  # bump when the drawing changes
+_CODE = ("ground.py", "textures.py", "world.py", "presets.py", "distortion.py")
 
 
 def cache_dir() -> Path:
@@ -28,7 +29,9 @@ def cache_key(world: World) -> str:
     rndf = sc.resolve(sc.rndf).read_bytes()
     blob = json.dumps({"v": VERSION, "scenario": sc.model_dump(mode="json", exclude={"duration", "speed", "gps",
                        "map_error", "start", "cameras", "lidar"})}, sort_keys=True).encode()
-    return hashlib.sha256(blob + rndf).hexdigest()[:20]
+    # The drawing code is part of the key, so an edited generator never serves a stale raster.
+    code = b"".join((Path(__file__).parent / f).read_bytes() for f in _CODE)
+    return hashlib.sha256(blob + rndf + code).hexdigest()[:20]
 
 
 def load_ground(world: World, directory: Path | None = None) -> GroundRaster:

@@ -172,7 +172,7 @@ def load_scenario(path: str | Path, **overrides: object) -> Scenario:
         raise ScenarioError(path, 1, "a scenario is a YAML mapping (key: value lines)")
     data = {**data, **overrides, "base_dir": str(path.parent), "path": str(path)}
     try:
-        return Scenario.model_validate(data)
+        sc = Scenario.model_validate(data)
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = tuple(err["loc"])
@@ -180,6 +180,11 @@ def load_scenario(path: str | Path, **overrides: object) -> Scenario:
         shown = f" (got {value!r})" if not isinstance(value, dict | list) else ""
         where = ".".join(str(p) for p in loc)
         raise ScenarioError(path, line_of(lines, loc), f"{where}: {err['msg']}{shown}") from None
+    for key, rel in (("rndf", sc.rndf), ("route.mdf", sc.route.mdf)):
+        if rel and not sc.resolve(rel).is_file():
+            loc = tuple(key.split("."))
+            raise ScenarioError(path, line_of(lines, loc), f"{key}: no such file {sc.resolve(rel)} (got {rel!r})")
+    return sc
 
 
 def scenario_from_dict(data: dict, base_dir: str | Path = ".") -> Scenario:

@@ -207,8 +207,8 @@ class World:
         return self.road_near(pts.min(axis=0), pts.max(axis=0)).distance(pts)
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(min, max) east/north of the true lanes near the route."""
-        pts = np.vstack([lane.points for lane in self.lanes.values()])
+        """(min, max) east/north of the true route (the ground is drawn around it)."""
+        pts = self.route.curve.points
         return pts.min(axis=0), pts.max(axis=0)
 
     def to_latlon(self, en: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
