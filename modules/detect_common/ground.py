@@ -27,8 +27,8 @@ class ScaledView:
         return cls(cal, work[0] / full[0], work[1] / full[1])
 
     def to_full(self, ij: np.ndarray) -> np.ndarray:
-        ij = np.asarray(ij, dtype=float).reshape(-1, 2)
-        return np.column_stack([(ij[:, 0] + 0.5) / self.sx - 0.5, (ij[:, 1] + 0.5) / self.sy - 0.5])
+        inv = np.array([1.0 / self.sx, 1.0 / self.sy])
+        return (np.asarray(ij, dtype=float).reshape(-1, 2) + 0.5) * inv - 0.5
 
     def to_work(self, ij: np.ndarray) -> np.ndarray:
         ij = np.asarray(ij, dtype=float).reshape(-1, 2)

@@ -86,7 +86,7 @@ def side_camera(left: bool, size: tuple[int, int] = (640, 480)) -> PinholeCamera
     """A side camera on the roof: 2 mm lens, aimed down, out and slightly forward (thesis 4.2)."""
     sign = -1.0 if left else 1.0
     return PinholeCamera(Intrinsics.from_lens(2.0, (3.6, 2.7), size),
-                         Mount(x=sign * 0.9, y=0.5, z=2.3, pitch=-40.0, yaw=sign * 60.0), size)
+                         Mount(x=sign * 0.9, y=0.5, z=2.3, pitch=-50.0, yaw=sign * 70.0), size)
 
 
 class GroundGrid:

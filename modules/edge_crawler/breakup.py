@@ -46,11 +46,10 @@ def break_up(pts: np.ndarray, mse_cutoff: float, chord_cutoff: float, min_length
     """(kept segments, discarded short pieces) of one curve."""
     if len(pts) < min_length:
         return [], [pts]
-    if fit_mse(pts) <= mse_cutoff:
-        return [pts], []
+    # Steps 1 and 2 each accept on their own, so the cheaper chord test goes first.
     dist = chord_distance(pts)
     k = int(np.argmax(dist))
-    if dist[k] <= chord_cutoff or depth >= max_depth:
+    if dist[k] <= chord_cutoff or depth >= max_depth or fit_mse(pts) <= mse_cutoff:
         return [pts], []
     if k == 0 or k == len(pts) - 1:
         k = len(pts) // 2

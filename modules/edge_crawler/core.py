@@ -7,7 +7,6 @@ simple filtering (7.2.1) -> curve breakup (7.2.2) -> curve fit filtering in loca
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Literal
 
 import cv2
@@ -20,8 +19,9 @@ from modules.detect_common.ground import GroundTable, TableCache, in_range
 from modules.detect_common.result import Detection, Rejected
 from modules.edge_crawler.breakup import break_up, thin_centreline
 from modules.edge_crawler.curves import Curve, extract_curves
-from modules.lanegeom import CameraCalibration, Fit, polyfit_xy
-from modules.lanegeom.difference import fit_difference
+from modules.edge_crawler.localfit import fit_x_of_y
+from modules.lanegeom import CameraCalibration, Fit, stack_coeffs
+from modules.lanegeom.difference import difference_matrix, fit_difference
 from topics.messages.lines import LineKind, RoadContext
 
 Plane = Literal["blue", "green", "red", "gray"]
@@ -64,6 +64,14 @@ class EdgeCrawlerParams(BaseModel):
     near_free: float = Field(8.0, ge=0, description="m: curves starting nearer get no penalty")
     near_norm: float = Field(20.0, gt=0, description="m beyond near_free for the full penalty")
     dedupe: float = Field(0.01, ge=0, description="m^2: fits this close (A1) to a better one are dropped; 0 = keep all")
+
+
+def in_range_runs(pix: np.ndarray, ok: np.ndarray) -> list[np.ndarray]:
+    """The contiguous stretches of an ordered curve whose pixels are all `ok`."""
+    if not ok.any():
+        return []
+    edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0]))
+    return [pix[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 class EdgeCrawler:
@@ -109,16 +117,20 @@ class EdgeCrawler:
             if not cv.closed and (len(cv.pixels) < p.min_length_px or cv.strength < p.min_strength):
                 det.rejected.append(Rejected("simple", full))
                 continue
-            # Curves with no ground in range (sky, far hills) skip the costly breakup.
-            if in_range(table.lookup(cv.pixels), p.near, p.far, p.half_width).sum() < 3:
-                det.rejected.append(Rejected("range", full))
-                continue
             pix = cv.pixels
             if cv.closed and p.thin_closed_px > 0:
                 centre = thin_centreline(pix, p.thin_closed_px)
                 pix = pix if centre is None else centre
-            kept, dropped = break_up(pix, p.breakup_mse, p.breakup_chord, p.min_length_px)
-            det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
+            # Only the stretches on the ground in range can ever be fitted (7.2.3), so the
+            # costly breakup sees just those (sky, far hills and trees drop out here).
+            kept: list[np.ndarray] = []
+            for run in in_range_runs(pix, in_range(table.lookup(pix), p.near, p.far, p.half_width)):
+                if len(run) < p.min_length_px:
+                    det.rejected.append(Rejected("range", view.to_full(run)))
+                    continue
+                k, dropped = break_up(run, p.breakup_mse, p.breakup_chord, p.min_length_px)
+                kept += k
+                det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
             for seg in kept:
                 fit = self._fit_segment(seg, table, cv, straight, det)
                 if fit is None:
@@ -137,15 +149,15 @@ class EdgeCrawler:
         full = table.view.to_full(seg)
         xy = table.lookup(seg)
         ok = in_range(xy, p.near, p.far, p.half_width)
-        if ok.sum() < 3 or np.unique(np.round(xy[ok, 1], 2)).size < 3:
+        pts = xy[ok]
+        ends = pts[[0, -1]] if len(pts) else pts
+        length = float(np.hypot(*(ends[1] - ends[0]))) if len(pts) >= 3 else 0.0
+        order = 1 if straight or length < p.short_length else 2
+        solved = fit_x_of_y(pts[:, 0], pts[:, 1], order) if len(pts) >= 3 else None
+        if solved is None:  # off the ground, or across the road (no spread in y)
             det.rejected.append(Rejected("range", full))
             return None
-        pts = xy[ok]
-        ends = pts[[0, -1]]
-        length = float(np.hypot(*(ends[1] - ends[0])))
-        order = 1 if straight or length < p.short_length else 2
-        coeffs = polyfit_xy(pts[:, 0], pts[:, 1], order)
-        resid = pts[:, 0] - ((coeffs[0] * pts[:, 1] + coeffs[1]) * pts[:, 1] + coeffs[2])
+        coeffs, mse = solved
         start = float(pts[:, 1].min())
         # 7.3: the valid length is the distance to the farther endpoint (the farthest point
         # of a closed curve, whose endpoints coincide).
@@ -155,7 +167,7 @@ class EdgeCrawler:
                 - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
         fit = Fit(a=float(coeffs[0]), b=float(coeffs[1]), c=float(coeffs[2]), valid_length=valid, start=start,
                   strength=float(np.clip(conf, 0.0, 1.0)), sources=frozenset({p.name}), kind=LineKind.EDGE)
-        if float(np.mean(resid**2)) > p.fit_mse:
+        if mse > p.fit_mse:
             det.rejected.append(Rejected("fit_mse", full, fit))
             return None
         return fit
@@ -168,11 +180,16 @@ class EdgeCrawler:
     def _dedupe(self, fits: list[Fit]) -> list[Fit]:
         """Drop a fit nearly identical to a more confident one (the blue and red planes often
         trace the same edge); both would reach the Road Tracker, which merges them anyway."""
-        if self.p.dedupe <= 0:
+        if self.p.dedupe <= 0 or len(fits) < 2:
             return fits
-        kept: list[Fit] = []
-        for f in sorted(fits, key=lambda f: -f.strength):
-            y0, y1 = f.start, max(f.valid_length, f.start + 1.0)
-            if all(float(fit_difference(f.coeffs, k.coeffs, y0, y1)) > self.p.dedupe for k in kept):
-                kept.append(f)
-        return [replace(f) for f in kept]
+        fits = sorted(fits, key=lambda f: -f.strength)
+        co = stack_coeffs(fits)
+        y0 = np.array([f.start for f in fits])[:, None]
+        y1 = np.maximum(np.array([f.valid_length for f in fits]), y0[:, 0] + 1.0)[:, None]
+        close = difference_matrix(co, co, y0, y1) <= self.p.dedupe  # row i over i's own range
+        keep = np.ones(len(fits), bool)
+        for i in range(len(fits)):
+            if keep[i]:
+                later = np.arange(len(fits)) > i
+                keep &= ~(close[:, i] & later)
+        return [f for f, k in zip(fits, keep, strict=True) if k]

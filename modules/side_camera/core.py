@@ -27,8 +27,9 @@ class SideCameraParams(TextureParams):
     side: Literal["left", "right"] = Field("left", description="which side the camera looks at")
     seed_near: float = Field(0.0, description="m: the road seed patch starts this far ahead")
     seed_far: float = Field(3.0, description="m: and ends here")
-    seed_offset: float = Field(1.6, ge=0, description="m: seed patch centre out from the vehicle's centre line")
-    seed_half_width: float = Field(0.5, gt=0, description="m: seed patch half width")
+    seed_offset: float = Field(1.2, ge=0, description="m: seed patch centre out from the vehicle's centre line "
+                               "(just beyond its side: road whatever lane it drives in)")
+    seed_half_width: float = Field(0.2, gt=0, description="m: seed patch half width")
     column_step: int = Field(2, ge=1, description="px between grown columns")
     far: float = Field(15.0, gt=0, description="m: column tops farther ahead are dropped")
     half_width: float = Field(10.0, gt=0, description="m: column tops farther to the side are dropped")
@@ -49,7 +50,7 @@ class SideCamera:
     def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
         p = self.p
         sign = -1.0 if p.side == "left" else 1.0
-        mask, view = classify(bgr, cal, p, np.zeros(3), seed_points(p, np.zeros(3), sign * p.seed_offset))
+        mask, view = classify(bgr, cal, p, seed_points(p, np.zeros(3), sign * p.seed_offset))
         h, w = mask.shape
         det = Detection()
         cols = np.arange(0, w, p.column_step)
@@ -58,7 +59,8 @@ class SideCamera:
         up = sub[::-1]
         run = np.where((~up).any(axis=0), np.argmax(~up, axis=0), h)
         good = (run > 0) & (run < h)  # starts on road, ends before the top
-        tops = np.column_stack([cols, h - run - 0.5]).astype(float)
+        # The variance window reads road next to the boundary as rough: move the top out by half.
+        tops = np.column_stack([cols, h - run - 0.5 - p.window // 2]).astype(float)
         det.curves = [view.to_full(np.array([[c, h - 1], [c, h - r]], float)) for c, r in zip(cols, run, strict=True)]
         ij = tops[good]
         pos = LinePosition.LEFT if p.side == "left" else LinePosition.RIGHT

@@ -51,20 +51,23 @@ class TextureRoadParams(TextureParams):
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
-def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, centre: np.ndarray,
-             seed_xy: np.ndarray) -> tuple[np.ndarray, ScaledView]:
-    """(road mask of the working image, its view). `seed_xy` is the seed patch's ground
-    corners' sample points (n, 2)."""
+def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy: np.ndarray | None,
+             seed_rows: int = 0) -> tuple[np.ndarray, ScaledView]:
+    """(road mask of the working image, its view). The road seed is either ground sample
+    points `seed_xy` (n, 2), or the middle half of the bottom `seed_rows` rows of the image."""
     h0, w0 = bgr.shape[:2]
     small = cv2.resize(bgr, (max(8, w0 // p.downsample), max(8, h0 // p.downsample)), interpolation=cv2.INTER_AREA)
     tex = local_variance(plane(small, p.plane), p.window)
     h, w = tex.shape
     view = ScaledView.of(cal, cal.size, (w, h))
-    ij = np.round(view.to_image(seed_xy))
-    ij = ij[np.all(np.isfinite(ij), axis=1)].astype(int)
-    ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
     seed = np.zeros((h, w), bool)
-    seed[ij[:, 1], ij[:, 0]] = True
+    if seed_xy is None:
+        seed[h - max(1, seed_rows):, w // 4: 3 * w // 4] = True
+    else:
+        ij = np.round(view.to_image(seed_xy))
+        ij = ij[np.all(np.isfinite(ij), axis=1)].astype(int)
+        ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
+        seed[ij[:, 1], ij[:, 0]] = True
     mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean)
     return mask, view
 
@@ -88,7 +91,7 @@ class TextureRoad:
         centre = np.zeros(3)
         if ctx is not None and ctx.centerline is not None:
             centre = np.array([ctx.centerline.a, ctx.centerline.b, ctx.centerline.c])
-        mask, view = classify(bgr, cal, p, centre, seed_points(p, centre))
+        mask, view = classify(bgr, cal, p, seed_points(p, centre))
         h, w = mask.shape
         det = Detection()
         left, right = [], []
