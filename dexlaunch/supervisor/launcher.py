@@ -70,11 +70,9 @@ class Launcher:
         self.alive: set[str] = set()
         self._logs: list[IO[str]] = []
         self._stop = asyncio.Event()
-        self._forced = False
         self._echo = echo
         self._display = display
         self.zygote = zygote
-        self.started_at = time.monotonic()
         self.bus: Bus | None = None
         self._decls: list[Any] = []  # raw Zenoh subscribers, undeclared before the bus closes
 
@@ -96,11 +94,8 @@ class Launcher:
         for spec in self.place.modules:
             log = open(self.log_dir / f"{spec.name}.log", "a")  # noqa: SIM115 - closed in run()
             self._logs.append(log)
-            self.slots[spec.name] = Slot(spec, self._module_bus(spec), log, self._slot_emit,
+            self.slots[spec.name] = Slot(spec, self._module_bus(spec), log, self.emit,
                                          self._echo, self.zygote)
-
-    def _slot_emit(self, slot: Slot, text: str) -> None:
-        self.emit(slot, text)
 
     def _declare(self, bus: Bus, loop: asyncio.AbstractEventLoop) -> None:
         def on_status(_key: str, st: ModuleStatus) -> None:
@@ -135,7 +130,7 @@ class Launcher:
         if msg.command == LaunchCommand.ATTACH:
             slot.attach(msg.holder or "attach")
         else:
-            slot.release(msg.holder)
+            slot.release(f"RELEASE from {msg.holder or 'attach'}")
 
     def _on_alive(self, key: str, kind: str) -> None:
         if "DELETE" in kind:
@@ -147,7 +142,7 @@ class Launcher:
             slot = self.slots.get(module)
             if slot is not None and _computer == slot.spec.computer:
                 if "DELETE" in kind:
-                    slot.release("")
+                    slot.release("the attach token is gone")
                 else:
                     slot.attach(f"token {key}")
         elif slot := self._slot_of_alive(key):
@@ -190,8 +185,8 @@ class Launcher:
 
     # ---- running -----------------------------------------------------------------------------
     def request_stop(self) -> None:
+        """Ctrl-C or SIGTERM: stop in order; a second one kills every module at once."""
         if self._stop.is_set():
-            self._forced = True
             for slot in self.slots.values():
                 slot.kill()
         self._stop.set()

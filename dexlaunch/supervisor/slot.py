@@ -86,15 +86,17 @@ class Slot:
         signal_group(self.proc.pid, signal.SIGKILL)
 
     def attach(self, holder: str) -> None:
-        if self.attached_by != holder:
+        """`dexlaunch attach` takes the slot (its message or its token, whichever comes first)."""
+        if not self.attached_by:
             self.attached_by = holder
             self.emit(self, f"attach requested by {holder}: stopping own copy")
             self.wake.set()
 
-    def release(self, holder: str) -> None:
-        if self.attached_by and (not holder or holder == self.attached_by):
+    def release(self, why: str) -> None:
+        """The attached copy is done (its RELEASE, or its token went); only one holds a slot."""
+        if self.attached_by:
             self.attached_by = ""
-            self.emit(self, f"released by {holder or 'holder gone'}")
+            self.emit(self, f"released ({why})")
             self.wake.set()
 
     def terminate(self) -> None:
