@@ -169,7 +169,8 @@ class LidarRoad:
     shoulder_refl: int = 40
     noise: float = 0.01  # m range noise
     refl_noise: float = 6.0
-    grazing_glare: float = 0.0  # extra reflectivity for beams shallower than 6 deg (false highs)
+    grazing_glare: float = 0.0  # extra reflectivity for beams shallower than `glare_below` (false highs)
+    glare_below: float = 10.0  # deg
 
 
 def lidar_scan(road: LidarRoad, cal: LidarCalibration, rng: np.random.Generator, stamp: int = 0,
@@ -203,7 +204,8 @@ def lidar_scan(road: LidarRoad, cal: LidarCalibration, rng: np.random.Generator,
     for px in road.paint_x:
         refl[np.abs(hit_x - px) <= road.paint_width / 2 + 0.02] = road.paint_refl
     graze = np.degrees(np.arcsin(np.clip(-d[:, 2], 0, 1)))
-    refl[graze < 6.0] += road.grazing_glare
+    glint = (graze < road.glare_below) & (np.arange(n) % 12 == 0)  # isolated specular glints
+    refl[glint] += road.grazing_glare
     ranges = ranges + rng.normal(0, road.noise, n)
     refl = np.clip(refl + rng.normal(0, road.refl_noise, n), 0, 255)
     flags = np.where(np.isfinite(ranges), 0, 0x1FFF).astype(np.uint16)

@@ -42,15 +42,15 @@ class LidarRoadParams(BaseModel):
     paint_window: int = Field(10, ge=2, description="beams each side for the reflectivity median")
     paint_min: float = Field(0.05, gt=0, description="m: narrowest paint stripe")
     paint_max: float = Field(0.45, gt=0, description="m: widest paint stripe")
-    min_grazing: float = Field(6.0, ge=0, description="deg: reflectivity peaks at shallower beams are false")
+    min_grazing: float = Field(10.0, ge=0, description="deg: reflectivity peaks at shallower beams are false")
     half_width: float = Field(10.0, gt=0, description="m: detections farther to the side are ignored")
     memory: float = Field(25.0, gt=0, description="m: accumulated detections this far behind are dropped")
     max_scans: int = Field(400, ge=1, description="accumulated detections older than this many scans are dropped")
     cluster_gap: float = Field(0.6, gt=0, description="m: lateral gap that separates two lines' points")
     min_span: float = Field(2.0, gt=0, description="m of road a cluster must cover before it is fitted")
-    short_span: float = Field(6.0, gt=0, description="m: clusters covering less get 1st-order fits (cf. 7.2.3)")
+    short_span: float = Field(4.0, gt=0, description="m: clusters covering less get 1st-order fits (cf. 7.2.3)")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.12, cutoff_far=0.12,
-                                                                          min_points=10, count_norm=40))
+                                                                          min_points=10, count_norm=40, max_a=0.05))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last scan")
     paint_alone: float = Field(0.5, ge=0, le=1, description="paint confidence factor when no curb is seen (6.5: "
                                "much less reliable without curbs)")
@@ -134,7 +134,7 @@ class LidarRoad:
         found = ransac_lines(pts, settings, 1, self.rng, source=self.p.name)
         out = []
         for fl in found:
-            left = float(fl.fit.x_at(0.0)) < 0
+            left = float(np.median(pts[fl.inlier_mask, 0])) < 0  # the side its points lie on
             if kind == 0:
                 pos, k = (LinePosition.LEFT_CURB if left else LinePosition.RIGHT_CURB), LineKind.CURB
             else:
