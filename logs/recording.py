@@ -17,6 +17,7 @@ from pathlib import Path
 from logs.mcapfile import LogWriteError, McapLogWriter
 from logs.meta import schema_json
 from logs.payload import from_sample
+from topics.bus.stats import STATS
 from topics.codec import DecodeError
 
 log = logging.getLogger("logs.recording")
@@ -80,6 +81,7 @@ class Recording:
                 return False
             if self._q_bytes + size > self.opts.queue_bytes:
                 self.stats.dropped += 1
+                STATS.dropped(key)  # shows in the recorder's status, per topic
                 return False
             self._q.append((key, payload, attachment, log_time))
             self._q_bytes += size

@@ -165,6 +165,11 @@ class Replay:
         self.module.every = self._every  # type: ignore[method-assign]
         self.steps_run = 0
 
+    @property
+    def output_topics(self) -> set[str]:
+        """Keys the module declared as outputs (after remaps)."""
+        return {p.key for p in self.module._outputs}
+
     def _on(self, key: str, handler: Callable[[Any], Any], maxlen: int | None = None) -> None:
         self.bus.subscriber(self.module.key(key), handler, registry.lookup(key).model)
 
@@ -195,7 +200,7 @@ class Replay:
             await self.module.setup()
             for s in self.bus.steps:
                 s.due = t0
-            own = {p.key for p in self.module._outputs}
+            own = self.output_topics
             n = 0
             for rec in merged(readers, keep=lambda k: k not in own and self.bus.wants(k)):
                 await self._steps_until(rec.log_time, inclusive=False)

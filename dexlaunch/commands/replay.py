@@ -119,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     if args.compare is None:
         return 1 if res.errors else 0
     refs = [args.compare] if args.compare else args.files
-    topics = {o.topic for o in res.outputs} | {p.key for p in rep.module._outputs}
+    topics = {o.topic for o in res.outputs} | rep.output_topics
     want: list[tuple[str, int, bytes]] = []
     try:
         for path in refs:
