@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import threading
 import time
+import zlib
 
 import numpy as np
 
@@ -40,6 +41,11 @@ PARAMS = {
 POSE_TOPIC = "dex/truth/pose"
 _BUS_LOCK = threading.Lock()
 _BUS: list[object] = []  # one Zenoh session per process, shared by its sim cameras
+
+
+def sensor_seed(seed: int, camera_id: str) -> int:
+    """A camera's noise seed: stable across processes (str hashes are not)."""
+    return zlib.crc32(f"{seed}:{camera_id}".encode())
 
 
 def _bus():
@@ -75,7 +81,7 @@ class SimCamera:
                                  f"known: {', '.join(rigs)}")
         self.world, self.opts = world, opts
         self.renderer = CameraRenderer(rigs[spec.target], load_ground(world), world.scenario.lighting,
-                                       hash((world.scenario.seeds.sensors, spec.target)) % 2**32,
+                                       sensor_seed(world.scenario.seeds.sensors, spec.target),
                                        noise=opts["noise"])
         self.encoding = PixelEncoding.BGR8 if opts["format"] == "bgr" else PixelEncoding.YUYV
         self.info = CameraInfo(640, 480, opts["fps"], self.encoding,

@@ -1,0 +1,72 @@
+"""`hal.sim.world_node:SimWorld`: the world's own process in a simulated session (issue 8).
+
+At start it builds the scenario's ground raster into the cache (so the camera and LIDAR
+processes only map it), then it follows the true pose (dex/truth/pose, ground truth only the
+simulator and evaluation read) and, when the scenario's duration has passed or the session
+stops, scores the drive (hal.sim.evaluate) and prints the scorecard; JSON and the Figure 28
+style PNG go to `out_dir`.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from pydantic import BaseModel, Field
+
+from topics.messages import TruePose
+from topics.runtime import Module
+
+
+class SimWorldParams(BaseModel):
+    model_config = {"extra": "forbid"}
+
+    scenario: str = Field(description="scenario YAML")
+    out_dir: str = Field("/tmp/dexter_sim", description="where the scorecard JSON and PNG go")
+
+
+class SimWorld(Module):
+    Params = SimWorldParams
+
+    async def setup(self) -> None:
+        import asyncio
+
+        from hal.sim.ground_cache import load_ground
+        from hal.sim.scenario import load_scenario
+        from hal.sim.world import World
+
+        self.world = World(load_scenario(self.params.scenario))
+        await asyncio.to_thread(load_ground, self.world)
+        self.poses: list[TruePose] = []
+        self.scored = False
+        self._t0 = time.monotonic()
+        self.on("dex/truth/pose", self.poses.append)
+        self.every(1.0, self._check)
+
+    async def _check(self) -> None:
+        if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:
+            self._score()
+
+    def _score(self) -> None:
+        import cv2
+
+        from hal.sim.evaluate import score_poses
+        from hal.sim.plot import plot_score
+
+        self.scored = True
+        if not self.poses:
+            print(json.dumps({"scorecard": None, "reason": "no dex/truth/pose received"}), flush=True)
+            return
+        score = score_poses(self.world, self.poses)
+        out = Path(self.params.out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        name = self.world.scenario.name
+        cv2.imwrite(str(out / f"{name}.eval.png"), plot_score(score, name))
+        card = {"scorecard": name, **score.summary(), "plot": str(out / f"{name}.eval.png")}
+        (out / f"{name}.eval.json").write_text(json.dumps(card))
+        print(json.dumps(card), flush=True)
+
+    async def teardown(self) -> None:
+        if not self.scored:
+            self._score()
