@@ -42,7 +42,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="a road context (RoadContext fields: predicted_lines, straight, lane_width, ...)")
     p.add_argument("--params", default="{}", metavar="JSON",
                    help="detector parameters as a JSON object, e.g. '{\"downsample\": 2}'")
-    p.add_argument("--camera", default="", help="log input: camera id of the frames (default: the first)")
+    p.add_argument("--camera", default="", help="log input: camera id of the frames (default: the first), "
+                   "or the LIDAR id for lidar_road (default: road)")
     p.add_argument("--json", action="store_true", help="print one JSON object per frame")
     p.add_argument("--overlay", type=Path, metavar="OUTDIR", help="write overlay pictures to OUTDIR")
     p.add_argument("--limit", type=int, default=0, help="stop after this many frames (0 = all)")
@@ -92,8 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.overlay:
         args.overlay.mkdir(parents=True, exist_ok=True)
     if entry.sensor == "lidar":
-        from dexlaunch.commands.detect_lidar import lidar_frames
-        frames = lidar_frames(args.input)
+        frames = _lidar_frames(args.input, args.camera or "road")
     else:
         frames = _camera_frames(args.input, args.camera)
     n = 0
@@ -168,11 +168,46 @@ def _log_frames(path: Path, camera: str):
             yield f"{frame.camera_id}_{frame.sequence:06d}", frame.stamp, frame_to_bgr(frame)
 
 
+def _lidar_frames(path: Path, lidar: str):
+    """(name, stamp, (scan, motion since the last scan)) of a log's LIDAR scans; the motion is
+    dead-reckoned from the newest physical state (speed, yaw rate) before each scan."""
+    if path.suffix.lower() != ".mcap":
+        raise InputError(f"{path}: lidar_road reads MCAP logs (dex/lidar/{lidar}/scan and dex/vehicle/state)")
+    from logs.reader import LogOpenError, LogReader
+    from modules.lidar_road.core import motion_between
+    from topics.codec import decode
+    from topics.messages import LidarScan, PhysicalState
+
+    try:
+        reader = LogReader(str(path))
+    except (LogOpenError, OSError) as exc:
+        raise InputError(f"{path}: cannot open the log: {exc}") from None
+    want = f"dex/lidar/{lidar}/scan"
+    with reader:
+        if want not in reader.topics():
+            raise InputError(f"{path}: no {want} in the log; it has {sorted(reader.topics())}")
+        state = None
+        last = None
+        for rec in reader.messages(keep=lambda t: t in (want, "dex/vehicle/state")):
+            if rec.topic == "dex/vehicle/state":
+                state = decode(PhysicalState, rec.data)
+                continue
+            scan = decode(LidarScan, rec.data)
+            motion = None
+            if state is not None and last is not None and scan.stamp > last:
+                motion = motion_between(state.speed, state.yaw_rate, (scan.stamp - last) * 1e-9)
+            last = scan.stamp
+            yield f"{lidar}_{scan.scan_index:06d}", scan.stamp, (scan, motion)
+
+
 def _one(args: argparse.Namespace, core, cal, ctx, name: str, stamp: int, data) -> None:
     import time
 
     t0 = time.perf_counter()
-    det = core.detect(data, cal, ctx)
+    if isinstance(data, tuple):  # a LIDAR scan and the motion since the previous one
+        det = core.detect(data[0], cal, ctx, data[1])
+    else:
+        det = core.detect(data, cal, ctx)
     ms = (time.perf_counter() - t0) * 1e3
     fits = [f.model_dump(mode="json") for f in det.line_fits(args.detector)]
     if args.json:
