@@ -51,6 +51,7 @@ def make_video(path: Path, n: int = 90) -> Path:
 def plain_loop(path: str) -> None:
     """The baseline camera: read, convert to YUYV, on an absolute 15 Hz schedule; no bus."""
     period = 1.0 / FPS
+    cv2.setNumThreads(1)  # as the camera node does
     cap = cv2.VideoCapture(path, cv2.CAP_FFMPEG)
     t0 = time.monotonic()
     k = 0
@@ -176,6 +177,7 @@ def run_inprocess(video: Path, rounds: int = 10, frames: int = 60) -> dict[str, 
     from hal.camera.pump import CameraPump
     from topics.bus import Bus, BusConfig
 
+    cv2.setNumThreads(1)
     bus = Bus(BusConfig(listen=["tcp/127.0.0.1:0"]))
     try:
         pub = bus.publisher("dex/camera/bench/frame")

@@ -19,6 +19,7 @@ import asyncio
 import logging
 from typing import Literal
 
+import cv2
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from hal.camera.errors import CameraError
@@ -54,6 +55,9 @@ class CameraNode(Module):
 
     async def setup(self) -> None:
         p: Params = self.params
+        # One camera per process: OpenCV's thread pool would only spin on a 640x480 cvtColor
+        # (measured: 2.8 -> 2.2 ms CPU a frame with one thread).
+        cv2.setNumThreads(1)
         self.topic = concrete("dex/camera/*/frame", p.camera_id)
         self.out = self.output(self.topic)
         self.pump = CameraPump(
