@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._connect import add_connect
+from dexlaunch.commands._connect import endpoints as session_endpoints
+
 HELP = """\
 Show every module on every computer of a live session: state, pid, uptime, restarts, output
 rates against the topic registry's expected rates (a '!' marks one below 80%), stale inputs,
 dropped and malformed message counts, CPU. Built from liveliness tokens and the modules' 1 Hz
 statuses; modules a launcher gave up on show as failed. Needs no launcher here: it dials a
-launcher given by --connect, or the launchers of MANIFEST.
+launcher given by --connect, or the launchers of MANIFEST, or $DEX_CONNECT, or
+tcp/127.0.0.1:7447.
 """
 
 
@@ -17,8 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("ps", help="show every module of a live session",
                        description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("manifest", nargs="?", help="dial the launchers of this manifest")
-    p.add_argument("--connect", action="append", metavar="ENDPOINT",
-                   help="a launcher's endpoint, e.g. tcp/127.0.0.1:7447")
+    add_connect(p)
     p.add_argument("--json", action="store_true", help="one JSON object, for scripts")
     p.add_argument("--wait", type=float, default=1.3, metavar="S",
                    help="how long to listen for statuses (default 1.3 s; they come at 1 Hz)")
@@ -26,11 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def endpoints(args: argparse.Namespace) -> list[str] | str:
-    """The endpoints to dial, or an error text."""
-    if args.connect:
-        return list(args.connect)
-    if not args.manifest:
-        return "give MANIFEST or --connect ENDPOINT"
+    """The endpoints to dial, or an error text ('' once it is printed)."""
+    if args.connect or not args.manifest:
+        return session_endpoints(args)
     from dexlaunch.errors import report_manifest_error
     from dexlaunch.manifest import ManifestError, load_manifest
     from dexlaunch.supervisor.launcher import local_endpoint
