@@ -40,11 +40,19 @@ def module_env(spec: ModuleSpec, bus: BusConfig) -> dict[str, str]:
     return env
 
 
+#: Variables read when an interpreter or a library starts: a fork from the zygote would ignore them.
+STARTUP_ENV = ("PYTHON", "LD_", "OMP_", "OPENBLAS_", "MKL_", "OPENCV_", "MALLOC_")
+
+
+def needs_exec(spec: ModuleSpec) -> bool:
+    return any(k.startswith(STARTUP_ENV) for k in spec.env)
+
+
 async def spawn(spec: ModuleSpec, bus: BusConfig, restarts: int,
                 zygote: Zygote | None = None) -> asyncio.subprocess.Process | ForkedProcess:
     """The module's process: forked by the zygote when there is one, else a fresh interpreter."""
     argv, env = module_argv(spec, restarts), module_env(spec, bus)
-    if zygote is not None and await zygote.usable():
+    if zygote is not None and not needs_exec(spec) and await zygote.usable():
         return await zygote.spawn(argv[3:], env, os.getcwd())
     return await asyncio.create_subprocess_exec(
         *argv, env=env, stdin=asyncio.subprocess.DEVNULL,
