@@ -15,6 +15,7 @@ import struct
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
+import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
@@ -26,7 +27,7 @@ from logs.mcapfile import MAGIC
 
 #: What a damaged file raises while being read: bad lengths, bad compression, bad CRCs.
 READ_ERRORS = (McapError, ValueError, EOFError, struct.error, OSError, KeyError, IndexError,
-               MemoryError, RuntimeError)
+               MemoryError, RuntimeError, UnicodeDecodeError, zstandard.ZstdError)
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,15 @@ def _read_chunk(f: io.BufferedReader, ref: ChunkRef) -> Chunk:
     if opcode != Opcode.CHUNK or length != ref.length - 9:
         raise McapError(f"no chunk record at byte {ref.offset}")
     return Chunk.read(ReadDataStream(f))
+
+
+def _check_times(records: list, ref: ChunkRef) -> None:
+    """The CRC covers a chunk's records, not its header: a damaged start/end time would break
+    the time order, so a chunk whose messages lie outside its own time range is damaged."""
+    for rec in records:
+        if isinstance(rec, Message) and not ref.start <= rec.log_time <= ref.end:
+            raise McapError(f"message at {rec.log_time} outside the chunk's time range "
+                            f"[{ref.start}, {ref.end}]")
 
 
 def _from_summary(f: io.BufferedReader) -> Contents | None:
@@ -206,6 +216,7 @@ class LogReader:
                 self.chunks_read += 1
                 try:
                     records = breakup_chunk(_read_chunk(self._f, refs[i]), validate_crc=True)
+                    _check_times(records, refs[i])
                 except READ_ERRORS as exc:
                     self.damage = f"damaged chunk at byte {refs[i].offset}: {exc}"
                     refs = refs[:i]
