@@ -72,10 +72,16 @@ class CameraNode(Module):
             self.pump.run(self.stopping)
         except CameraError as exc:
             # Bad spec, missing library, unsupported mode: retrying cannot help.
-            self.errors += 1
-            self.message = str(exc)
-            log.error("%s: %s", self.name, exc)
-            self._loop.call_soon_threadsafe(self.request_stop)
+            self._fail(str(exc))
+        except Exception as exc:  # noqa: BLE001 - a dead capture thread must not look alive
+            log.exception("%s: capture failed", self.name)
+            self._fail(f"{type(exc).__name__}: {exc}")
+
+    def _fail(self, reason: str) -> None:
+        self.errors += 1
+        self.message = reason
+        log.error("%s: %s", self.name, reason)
+        self._loop.call_soon_threadsafe(self.request_stop)
 
     def status(self) -> ModuleStatus:
         st = super().status()

@@ -66,7 +66,7 @@ def test_device_gaps_are_counted_as_dropped(tmp_path: Path) -> None:
     assert pump.stats.dropped == 2 + 3 and pump.stats.published == 5
 
 
-def test_a_stalled_reader_counts_one_late_read(tmp_path: Path) -> None:
+def test_a_stalled_reader_counts_late_reads_and_loses_nothing(tmp_path: Path) -> None:
     path = write_avi(tmp_path / "s.avi", 12)
     seen: list[int] = []
 

@@ -96,10 +96,6 @@ class V4L2Camera:
         c = self.cap
         if asked.fourcc:
             c.set(cv2.CAP_PROP_FOURCC, fourcc_to_int(asked.fourcc))
-            # Raw YUV stays raw (half the bytes of BGR); MJPG is decoded by OpenCV.
-            c.set(cv2.CAP_PROP_CONVERT_RGB, 1 if asked.fourcc == "MJPG" else 0)
-        else:
-            c.set(cv2.CAP_PROP_CONVERT_RGB, 0)
         if asked.width:
             c.set(cv2.CAP_PROP_FRAME_WIDTH, asked.width)
         if asked.height:
@@ -107,6 +103,10 @@ class V4L2Camera:
         if asked.fps:
             c.set(cv2.CAP_PROP_FPS, asked.fps)
         c.set(cv2.CAP_PROP_BUFFERSIZE, buffers)
+        # Raw YUV stays raw (half the bytes of BGR); MJPG, asked or the driver's default, is
+        # decoded by OpenCV.
+        granted = fourcc_to_str(int(c.get(cv2.CAP_PROP_FOURCC)))
+        c.set(cv2.CAP_PROP_CONVERT_RGB, 1 if granted == "MJPG" else 0)
 
     def read(self, timeout_s: float = 1.0) -> Frame:
         ok, raw = self.cap.read()
@@ -117,7 +117,10 @@ class V4L2Camera:
         now_mono, now_wall = time.monotonic_ns(), time.time_ns()
         if mono_ns <= 0:
             mono_ns = now_mono  # the driver gave no timestamp; the read time is the best left
-        img = raw_to_image(np.asarray(raw), self.info.width, self.info.height, self.encoding)
+        try:
+            img = raw_to_image(np.asarray(raw), self.info.width, self.info.height, self.encoding)
+        except ValueError as exc:
+            raise CameraDisconnected(f"camera {self.spec.text}: bad buffer: {exc}") from None
         seq, gap = self.sequencer.feed(mono_ns)
         self.dropped += gap
         return Frame(img, self.encoding, mono_ns + (now_wall - now_mono), seq, None)
