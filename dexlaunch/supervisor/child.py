@@ -53,7 +53,10 @@ async def spawn(spec: ModuleSpec, bus: BusConfig, restarts: int,
     """The module's process: forked by the zygote when there is one, else a fresh interpreter."""
     argv, env = module_argv(spec, restarts), module_env(spec, bus)
     if zygote is not None and not needs_exec(spec) and await zygote.usable():
-        return await zygote.spawn(argv[3:], env, os.getcwd())
+        try:
+            return await zygote.spawn(argv[3:], env, os.getcwd())
+        except (OSError, RuntimeError, TimeoutError):
+            pass  # the zygote is gone or stuck: a fresh interpreter still works
     return await asyncio.create_subprocess_exec(
         *argv, env=env, stdin=asyncio.subprocess.DEVNULL,
         stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.STDOUT,

@@ -77,6 +77,7 @@ class Zygote:
         self._waiting: dict[int, asyncio.Future[int]] = {}
         self._ready: asyncio.Future[bool] | None = None
         self._preloaded: asyncio.Future[bool] | None = None
+        self._dead = False
 
     @classmethod
     def launch(cls) -> Zygote:
@@ -110,6 +111,8 @@ class Zygote:
     async def usable(self) -> bool:
         """Ready, and single-threaded after the preload (else forking it is not safe)."""
         assert self._ready is not None and self._preloaded is not None
+        if self._dead or self._sock is None:
+            return False
         try:
             ok = await asyncio.wait_for(asyncio.shield(self._ready), 30)
             return ok and await asyncio.wait_for(asyncio.shield(self._preloaded), 60)
@@ -124,6 +127,7 @@ class Zygote:
         except OSError:
             data = b""
         if not data:  # the zygote is gone: fail every waiter
+            self._dead = True
             asyncio.get_running_loop().remove_reader(self._sock.fileno())
             for fut in self._waiting.values():
                 if not fut.done():
@@ -150,9 +154,17 @@ class Zygote:
         try:
             socket.send_fds(self._sock, [json.dumps({"id": rid, "argv": argv, "env": env,
                                                      "cwd": cwd}).encode()], [w])
+        except OSError:
+            os.close(r)
+            self._waiting.pop(rid, None)
+            raise
         finally:
             os.close(w)
-        pid = await asyncio.wait_for(fut, 10)
+        try:
+            pid = await asyncio.wait_for(fut, 10)
+        except BaseException:
+            os.close(r)
+            raise
         proc = ForkedProcess(pid, r, loop)
         await proc.start_reading(loop)
         return proc

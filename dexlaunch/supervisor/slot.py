@@ -123,8 +123,13 @@ class Slot:
             yielded = 0.0
             if self.stopping or self.attached_by:
                 continue
-            await self._start()
-            code, why = await self._wait_exit()
+            try:
+                await self._start()
+            except Exception as exc:  # noqa: BLE001 - fork/exec failed: a failed start, by policy
+                self.proc = None
+                code, why = 127, f"could not start: {exc}"
+            else:
+                code, why = await self._wait_exit()
             if self.stopping:
                 break
             if self.attached_by and not self._watchdog_fired:

@@ -141,3 +141,30 @@ modules:
                        (15, "unknown computer")):
         assert any(f"bad.yaml:{line}:" in ln and what in ln for ln in out.stderr.splitlines()), \
             (line, what, out.stderr)
+
+
+def test_modules_still_restart_when_the_zygote_is_gone(tmp_path: Path) -> None:
+    import psutil
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "zyg.yaml", "zyg", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
+         "restart": {"backoff_s": 0.1}}])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    try:
+        assert la.wait_line("pc/tick: running", 20), la.text()
+        modules = {p for ps in la.started().values() for p in ps}
+        zygotes = [c for c in psutil.Process(la.proc.pid).children()
+                   if "dexlaunch.supervisor.zygote" in " ".join(c.cmdline())
+                   and c.pid not in modules]  # forked modules keep the zygote's command line
+        assert len(zygotes) == 1
+        zygotes[0].kill()
+        assert wait_until(lambda: not running(zygotes[0].pid), 5)
+        killed = time.monotonic()
+        os.kill(la.started()["tick"][0], signal.SIGKILL)
+        assert la.wait_line(r"pc/tick: running", 20, after=killed), la.text()
+        new = la.started()["tick"][-1]
+        assert "topics.runtime" in " ".join(psutil.Process(new).cmdline())  # a fresh interpreter
+        assert la.stop(signal.SIGINT) == 1  # the kill -9 was a failure
+    finally:
+        la.close()
