@@ -9,6 +9,7 @@ loses nothing), and starts and stops with the batch commands on `dex/control/log
 from __future__ import annotations
 
 import asyncio
+import os
 import time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -25,6 +26,8 @@ from topics.messages import LogCommand, LogControl
 from topics.runtime import Module
 
 MB = 1024 * 1024
+#: The launcher may name the session's manifest here; it goes into every log's metadata.
+ENV_MANIFEST = "DEX_MANIFEST"
 
 
 class RecorderParams(BaseModel):
@@ -42,7 +45,7 @@ class RecorderParams(BaseModel):
     autostart: bool = Field(default=False, description="start recording at once instead of waiting for `dexlaunch log start`")
     batch: str = Field(default="", description="batch name when autostarting (default: the UTC time)")
     path: str = Field(default="", description="exact file of an autostarted recording (dexlaunch record -o)")
-    manifest: str = Field(default="", description="manifest file to store in each log's metadata")
+    manifest: str = Field(default="", description=f"manifest file to store in each log's metadata (default: ${ENV_MANIFEST})")
 
 
 def default_batch() -> str:
@@ -99,7 +102,7 @@ class Recorder(Module):
             compression=p.compression, chunk_bytes=int(p.chunk_size_mb * MB),
             split_bytes=int(p.split_size_mb * MB), split_seconds=p.split_duration_s,
             flush_seconds=p.flush_s, queue_bytes=int(p.queue_mb * MB),
-            metadata=file_metadata(self.host, batch, p.manifest))
+            metadata=file_metadata(self.host, batch, p.manifest or os.environ.get(ENV_MANIFEST, "")))
         try:
             self.recording = await asyncio.to_thread(Recording, self.file_for(batch), opts)
         except (LogWriteError, OSError) as exc:

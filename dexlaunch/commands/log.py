@@ -27,9 +27,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     s = cmds.add_parser("start", help="start a batch on every recorder")
     s.add_argument("--batch", default="", help="batch name (default: the UTC time)")
+    s.add_argument("--wait", type=float, default=2.5, metavar="S",
+                   help="list the recorders that confirm within S seconds (default 2.5; 0: don't)")
     add_bus_args(s)
     s.set_defaults(func=control)
     s = cmds.add_parser("stop", help="stop every recorder")
+    s.add_argument("--wait", type=float, default=2.5, metavar="S",
+                   help="list the recorders that confirm within S seconds (default 2.5; 0: don't)")
     add_bus_args(s)
     s.set_defaults(func=control, batch="")
 
@@ -51,23 +55,50 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def control(args: argparse.Namespace) -> int:
+    import threading
     import time
 
     from logs.cliutil import bus_from_args
     from logs.recorder import default_batch
-    from topics.messages import LogCommand, LogControl
+    from topics import codec
+    from topics.messages import LogCommand, LogControl, ModuleStatus
 
     start = args.log_command == "start"
     batch = (args.batch or default_batch()) if start else ""
     msg = LogControl(stamp=time.time_ns(), source="dexlaunch log",
                      command=LogCommand.START if start else LogCommand.STOP, batch=batch)
+    # A recorder's status says "batch NAME: ..." while recording and "idle" after a stop.
+    confirmed: dict[str, str] = {}
+    lock = threading.Lock()
+
+    def on_status(sample) -> None:
+        try:
+            st = codec.decode(ModuleStatus, sample.payload.to_bytes())
+        except codec.DecodeError:
+            return
+        ok = st.message.startswith(f"batch {batch}:") if start else st.message == "idle"
+        if ok:
+            with lock:
+                confirmed[st.module] = st.computer
+
     with bus_from_args(args) as bus:
+        sub = bus.session.declare_subscriber("dex/status/*", on_status)
         pub = bus.publisher("dex/control/log")
         time.sleep(0.3)  # let the session find the recorders before the first put
         for _ in range(5):  # recorders treat a repeat as a no-op, so repeat to reach them all
             pub.put(msg)
             time.sleep(0.1)
+        time.sleep(max(0.0, args.wait - 0.5))  # statuses come once a second
+        sub.undeclare()
     print(f"started batch {batch}" if start else "stopped recording")
+    if args.wait > 0:
+        with lock:
+            names = sorted(confirmed)
+        if names:
+            print(f"{len(names)} recorder(s) confirmed: " + ", ".join(
+                f"{n} ({confirmed[n] or '?'})" for n in names))
+        else:
+            print(f"no recorder confirmed within {args.wait:g} s (is one running and connected?)")
     return 0
 
 

@@ -36,6 +36,7 @@ def test_log_start_stop_drives_every_recorder_then_merge(hub, procs, publishers,
     assert all(latest_message(statuses, f"rec_{c}") == "idle" for c in ("pcA", "pcB"))
     r = dexlaunch("log", "start", "--batch", "curve1", "--connect", ep)
     assert r.returncode == 0 and "curve1" in r.stdout, r.stderr
+    assert "2 recorder(s) confirmed: rec_pcA (pcA), rec_pcB (pcB)" in r.stdout, r.stdout
     assert wait_until(lambda: all(latest_message(statuses, f"rec_{c}").startswith(
         "batch curve1") for c in ("pcA", "pcB")), 10)
     pub = publishers("lines", ep, 100, 200.0)
@@ -44,7 +45,8 @@ def test_log_start_stop_drives_every_recorder_then_merge(hub, procs, publishers,
     pub.expect("done")
     assert wait_until(lambda: all("100 msgs" in latest_message(statuses, f"rec_{c}")
                                   for c in ("pcA", "pcB")), 10)
-    assert dexlaunch("log", "stop", "--connect", ep).returncode == 0
+    r = dexlaunch("log", "stop", "--connect", ep, "--wait", "0")
+    assert r.returncode == 0 and "stopped" in r.stdout
     assert wait_until(lambda: all(latest_message(statuses, f"rec_{c}") == "idle"
                                   for c in ("pcA", "pcB")), 10)
     files = sorted(p.name for p in (tmp_path / "curve1").iterdir())

@@ -72,3 +72,28 @@ def test_bad_module_and_params_are_clear_errors(tmp_path: Path) -> None:
                        ([ENTRY, "--params", "{oops"], "--params")):
         r = dexlaunch("replay", *args[:1], str(log), *args[1:])
         assert r.returncode == 2 and word in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_module_by_name_in_a_manifest_uses_its_params(tmp_path: Path) -> None:
+    log = synthetic_log(tmp_path / "in.mcap", seconds=1, hz=50)
+    manifest = tmp_path / "m.yaml"
+    manifest.write_text(
+        "session: t\n"
+        "computers:\n  - name: local\n    listen: [tcp/127.0.0.1:7447]\n"
+        "modules:\n"
+        "  - name: scaler\n"
+        f"    entry: {ENTRY}\n"
+        "    computer: local\n"
+        "    params: {gain: 5.0}\n")
+    by_name = tmp_path / "by_name.mcap"
+    r = dexlaunch("replay", "scaler", str(log), "--manifest", str(manifest), "-o", str(by_name))
+    assert r.returncode == 0, r.stderr
+    direct = tmp_path / "direct.mcap"
+    assert dexlaunch("replay", ENTRY, str(log), "--params", '{"gain": 5.0}', "--name",
+                     "scaler", "-o", str(direct)).returncode == 0
+    with LogReader(str(by_name)) as a, LogReader(str(direct)) as b:
+        assert [m.data for m in a.messages()] == [m.data for m in b.messages()]
+        first = next(m for m in a.messages() if m.topic == "dex/detect/scaled/lines")
+    assert abs(codec.decode(LineReport, first.data).fits[0].c - 5.0 * (-1.8 + 0.01)) < 1e-12
+    missing = dexlaunch("replay", "nobody", str(log), "--manifest", str(manifest))
+    assert missing.returncode == 2 and "scaler" in missing.stderr and "nobody" in missing.stderr
