@@ -38,6 +38,9 @@ class ColorRoadbedParams(BaseModel):
     half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
     min_visible: float = Field(0.5, gt=0, le=1, description="share of a window that must lie inside the image")
     blur: int = Field(3, ge=0, description="Gaussian low-pass kernel on the small image, px")
+    probe: int = Field(3, ge=1, description="px beyond each window end compared with the window")
+    min_contrast: float = Field(12.0, ge=0, description="grey levels the outside must score worse than the inside "
+                                "for the end to be an edge (endpoint filtering)")
     endpoint_window: int = Field(5, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.3, cutoff_far=0.6,
@@ -52,6 +55,10 @@ class ColorRoadbed:
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
         self.target: float | None = None
+
+    @staticmethod
+    def _contrast(row: np.ndarray, a: int, b: int) -> float:
+        return float(row[a:b].mean()) if b > a else float("-inf")
 
     def road_width(self, ctx: RoadContext | None) -> float:
         if self.p.road_width > 0:
@@ -90,10 +97,12 @@ class ColorRoadbed:
             sums[inside < p.min_visible * width] = np.inf
             k = int(starts[int(np.argmin(sums))])
             det.curves.append(view.to_full(np.array([[max(k, 0), j], [min(k + width, w) - 1, j]], float)))
-            # A window end at or beyond the image border is no edge.
-            if k > 0:
+            # A window end at or beyond the image border is no edge, nor is one where the
+            # pixels just outside score like those inside (road continuing past the window).
+            inner = float(sums[int(np.argmin(sums))]) / width
+            if k > 0 and self._contrast(row, max(0, k - p.probe), k) - inner >= p.min_contrast:
                 left.append((k - 0.5, j))
-            if k + width < w:
+            if k + width < w and self._contrast(row, k + width, min(w, k + width + p.probe)) - inner >= p.min_contrast:
                 right.append((k + width - 0.5, j))
         fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,

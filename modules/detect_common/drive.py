@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from modules.detect_common.synthetic import CONCRETE, LidarRoad, Road, two_lane_road
+from modules.detect_common.synthetic import LidarRoad, Road, two_lane_road
+
+PAVEMENT = (100, 101, 103)  # a parking lot or sidewalk of about the road's colour and grain
 
 CAMERA_SCENES = {
     "nqe": "painted lines, grass beyond 0.4 m of pavement (thesis 10.5)",
     "nqe_shadows": "nqe with tree shadows and cracks across the road (Rake Edge's weak case, 6.1)",
     "plumbrook": "paved, unpainted, grass edges (thesis 10.4)",
-    "paved_border": "unpainted road bordered by pavement (Color Roadbed's and Texture's weak case, 6.2, 6.3)",
+    "paved_border": "unpainted road bordered by pavement of nearly its colour and grain (Color Roadbed's and "
+                    "Texture's weak case, 6.2, 6.3)",
     "wide": "unpainted road wider than the camera's view (Color Roadbed's weak case, 6.2)",
 }
 LIDAR_SCENES = {
@@ -38,7 +41,7 @@ def scene_road(scene: str, k: int) -> Road:
     if scene == "plumbrook":
         return two_lane_road(**common, paint=(), margin=0.0)
     if scene == "paved_border":
-        return two_lane_road(**common, paint=(), margin=0.0, shoulder=CONCRETE, shoulder_grain=6.0)
+        return two_lane_road(**common, paint=(), margin=0.0, shoulder=PAVEMENT, shoulder_grain=7.0)
     if scene == "wide":
         return two_lane_road(**common, paint=(), margin=0.0, lane=7.0)
     raise ValueError(f"unknown scene {scene!r}; known: {', '.join(CAMERA_SCENES)}")

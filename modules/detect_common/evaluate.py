@@ -53,6 +53,7 @@ class Accuracy:
     false_lines: int = 0
     frames: int = 0
     confidences: list[float] = field(default_factory=list)
+    false_confidences: list[float] = field(default_factory=list)
     found: dict[int, int] = field(default_factory=dict)  # truth index -> frames it was found
 
     def add(self, fits: list[Fit], truths: list[Fit], near: float = 5.0, far: float = 20.0) -> None:
@@ -65,6 +66,7 @@ class Accuracy:
                 continue
             if float(np.abs(m.errors).max()) > self.false_distance:
                 self.false_lines += 1
+                self.false_confidences.append(f.strength)
                 continue
             self.errors += list(np.abs(m.errors))
             seen.add(m.truth_index)
@@ -82,6 +84,8 @@ class Accuracy:
             "confidence_p50": float(np.median(c)) if c.size else 0.0,
             "confidence_p90": float(np.percentile(c, 90)) if c.size else 0.0,
             "confidence_max": float(c.max()) if c.size else 0.0,
+            "false_confidence_p90": float(np.percentile(self.false_confidences, 90)) if self.false_confidences else 0.0,
+            "false_confidence_max": max(self.false_confidences, default=0.0),
         }
 
 

@@ -1,5 +1,5 @@
 """Overlay pictures in the thesis's style (figures 8-12): curves found (thin red), fits kept
-(green, with confidence), fits rejected by each filter (one colour per filter, thin), predicted
+(green, with confidence; thin pale green below 0.3), fits rejected by each filter (one colour per filter, thin), predicted
 lines (blue dashes), edge points (yellow dots), and a legend."""
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from modules.lanegeom import CameraCalibration, Fit
 
 CURVE = (0, 0, 255)
 KEPT = (0, 220, 0)
+WEAK = (120, 200, 120)
 PREDICTED = (255, 120, 0)
 POINTS = (0, 230, 255)
 STAGE_COLOURS = {
@@ -53,10 +54,11 @@ def draw_overlay(bgr: np.ndarray, cal: CameraCalibration, det: Detection, predic
     if len(det.points):
         for i, j in np.round(det.points * scale).astype(int):
             cv2.circle(img, (int(i), int(j)), thick + 1, POINTS, -1)
-    for f in det.fits:
+    for f in sorted(det.fits, key=lambda f: f.strength):
         ij = _fit_pixels(cal, f) * scale
-        _poly(img, ij, KEPT, thick + 2)
-        if len(ij):
+        strong = f.strength >= 0.3  # weak fits thin and unlabelled, so the picture stays readable
+        _poly(img, ij, KEPT if strong else WEAK, thick + 2 if strong else thick)
+        if len(ij) and strong:
             far = ij[np.argmin(ij[:, 1])]
             cv2.putText(img, f"{f.strength:.2f}", (int(far[0]) + 3, int(far[1])), cv2.FONT_HERSHEY_SIMPLEX,
                         0.4 * thick, KEPT, thick, cv2.LINE_AA)
@@ -66,7 +68,9 @@ def draw_overlay(bgr: np.ndarray, cal: CameraCalibration, det: Detection, predic
 
 def _legend(img: np.ndarray, det: Detection, title: str, thick: int) -> None:
     rows = [(title, (255, 255, 255))] if title else []
-    rows += [("curves", CURVE), (f"kept {len(det.fits)}", KEPT), ("predicted", PREDICTED)]
+    n_strong = sum(f.strength >= 0.3 for f in det.fits)
+    rows += [("curves", CURVE), (f"kept {n_strong} (+{len(det.fits) - n_strong} below 0.3, thin)", KEPT),
+             ("predicted", PREDICTED)]
     rows += [(f"{stage} {n}", STAGE_COLOURS.get(stage, (128, 128, 128))) for stage, n in det.counts().items()]
     fs = 0.35 * thick
     for k, (text, colour) in enumerate(rows):

@@ -42,6 +42,7 @@ class TextureRoadParams(TextureParams):
     name: str = Field("texture_road", description="detector name (LineFit.source)")
     far: float = Field(30.0, gt=0, description="m: rows farther than this are not grown")
     max_miss: int = Field(3, ge=0, description="rows whose seed pixel is not road that growth may step over")
+    min_boundary: int = Field(6, ge=1, description="px of non-road beyond a row end for it to count as the boundary")
     half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
     endpoint_window: int = Field(7, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
@@ -121,9 +122,10 @@ class TextureRoad:
             a = int(lo.max()) + 1 if lo.size else 0
             b = int(hi.min()) - 1 if hi.size else w - 1
             det.curves.append(view.to_full(np.array([[a, j], [b, j]], float)))
-            if a > 0:
+            # A boundary is rough ground beyond the end, not a small hole in the road.
+            if a > 0 and not row[max(0, a - p.min_boundary): a].any():
                 left.append((a - 0.5, j))
-            if b < w - 1:
+            if b < w - 1 and not row[b + 1: b + 1 + p.min_boundary].any():
                 right.append((b + 0.5, j))
         fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,
