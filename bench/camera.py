@@ -173,7 +173,8 @@ def run_publishers(video: Path, cameras: int, seconds: float, warmup: float) -> 
 
 def run_inprocess(video: Path, rounds: int = 10, frames: int = 60) -> dict[str, float]:
     """The node's per-frame work (CameraPump.step: read, convert, message, publish on a bus with
-    SHM) against plain read + cvtColor, interleaved in this one process, unpaced."""
+    SHM) against plain read + cvtColor, interleaved in this one process, unpaced; and the same
+    step with the bus put left out, which is the camera code's own share."""
     from hal.camera.pump import CameraPump
     from topics.bus import Bus, BusConfig
 
@@ -183,6 +184,8 @@ def run_inprocess(video: Path, rounds: int = 10, frames: int = 60) -> dict[str, 
         pub = bus.publisher("dex/camera/bench/frame")
         pump = CameraPump(f"file:{video}?pace=0&loop=1", "bench", pub.put, encoding="yuyv")
         cam = pump.open()
+        bare = CameraPump(f"file:{video}?pace=0&loop=1", "bench", lambda _m: None, encoding="yuyv")
+        bare_cam = bare.open()
         cap = cv2.VideoCapture(str(video), cv2.CAP_FFMPEG)
 
         def plain() -> None:
@@ -192,21 +195,25 @@ def run_inprocess(video: Path, rounds: int = 10, frames: int = 60) -> dict[str, 
                 ok, img = cap.read()
             cv2.cvtColor(img, cv2.COLOR_BGR2YUV_YUYV)
 
-        ours_t: list[float] = []
-        plain_t: list[float] = []
+        cases = {"bus": lambda: pump.step(cam), "nobus": lambda: bare.step(bare_cam), "plain": plain}
+        times: dict[str, list[float]] = {k: [] for k in cases}
         for _ in range(rounds):
-            for fn, acc in ((lambda: pump.step(cam), ours_t), (plain, plain_t)):
+            for name, fn in cases.items():
                 t = time.process_time()
                 for _ in range(frames):
                     fn()
-                acc.append((time.process_time() - t) / frames)
+                times[name].append((time.process_time() - t) / frames)
         pump.close()
+        bare.close()
         cap.release()
     finally:
         bus.close()
-    o, p = float(np.median(ours_t)), float(np.median(plain_t))
-    return {"pump_step_ms": round(o * 1e3, 3), "plain_read_cvtcolor_ms": round(p * 1e3, 3),
-            "pump_vs_plain": round(o / p, 3)}
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    return {"pump_step_ms": round(med["bus"] * 1e3, 3),
+            "pump_step_without_bus_put_ms": round(med["nobus"] * 1e3, 3),
+            "plain_read_cvtcolor_ms": round(med["plain"] * 1e3, 3),
+            "pump_vs_plain": round(med["bus"] / med["plain"], 3),
+            "pump_without_bus_put_vs_plain": round(med["nobus"] / med["plain"], 3)}
 
 
 def run_conversion(rounds: int = 15, reps: int = 200) -> dict[str, float]:
@@ -261,6 +268,7 @@ def main() -> int:
         "publish_meets_goal": pub["node_vs_plain"] <= goal,
         "publish_marginal_meets_goal": pub["node_marginal_vs_plain"] <= goal,
         "per_frame_work_meets_goal": inproc["pump_vs_plain"] <= goal,
+        "camera_code_meets_goal": inproc["pump_without_bus_put_vs_plain"] <= goal,
         "conversion_meets_goal": max(conv["to_bgr_vs_cvtcolor"], conv["from_bgr_vs_cvtcolor"]) <= goal,
     }
     print(json.dumps(result))
