@@ -29,7 +29,7 @@ MAX_RANGE = 80.0  # m
 RANGE_NOISE = 0.01  # m, 1 sigma
 FACE_REFLECTIVITY = 110
 SAMPLES = 12
-BISECT = 16
+BISECT = 12
 
 
 @dataclass
@@ -70,7 +70,8 @@ class LidarSim:
         o, d = self.rays(east, north, heading)
         z0 = o[2]
         down = -d[:, 2]
-        hmax = max(self.curb, self.barrier[2] if self.barrier else 0.0)
+        # Start the search just above the tallest object, so the beam is clear of it there.
+        hmax = max(self.curb, self.barrier[2] if self.barrier else 0.0) + 0.01
         with np.errstate(divide="ignore"):
             t_ground = np.where(down > 1e-9, z0 / down, np.inf)
             t_top = np.where(down > 1e-9, np.maximum(0.0, (z0 - hmax) / down), np.inf)
@@ -79,11 +80,14 @@ class LidarSim:
         kind = np.zeros(BEAMS, np.int8)
         if not ok.any():
             return ranges, np.full((BEAMS, 3), np.nan), kind
+        if hmax <= 0.011:  # flat world: every beam ends on the ground
+            ranges = np.where(ok & (t_ground < MAX_RANGE), t_ground, np.nan)
+            return ranges, o[None, :] + ranges[:, None] * d, kind
         idx = np.flatnonzero(ok)
         far = o[None, :] + np.minimum(t_ground[idx], MAX_RANGE)[:, None] * d[idx]
         box = np.vstack([far[:, :2], o[None, :2]])
         margin = (self.barrier[1] if self.barrier else 0.0) + 0.5
-        patch = self.world.road_near(box.min(axis=0) - margin, box.max(axis=0) + margin)
+        patch = self.world.road_near(box.min(axis=0) - margin, box.max(axis=0) + margin, coarse=True)
 
         def g(t: NDArray[np.float64], rows: NDArray[np.intp]) -> NDArray[np.float64]:
             p = o[None, :] + t[..., None] * d[rows][(slice(None),) + (None,) * (t.ndim - 1)]

@@ -173,14 +173,19 @@ class World:
 
     def _segments(self) -> None:
         """All lane centreline segments with half widths, for signed distances to the road."""
-        a, b, ha, hb = [], [], [], []
-        for lane in self.lanes.values():
-            a.append(lane.points[:-1])
-            b.append(lane.points[1:])
-            ha.append(lane.widths[:-1] / 2)
-            hb.append(lane.widths[1:] / 2)
-        self._a, self._b = np.vstack(a), np.vstack(b)
-        self._ha, self._hb = np.concatenate(ha), np.concatenate(hb)
+        def chords(stride: int) -> tuple[NDArray[np.float64], ...]:
+            a, b, ha, hb = [], [], [], []
+            for lane in self.lanes.values():
+                idx = np.r_[np.arange(0, len(lane.points) - 1, stride), len(lane.points) - 1]
+                p, w = lane.points[idx], lane.widths[idx] / 2
+                a.append(p[:-1])
+                b.append(p[1:])
+                ha.append(w[:-1])
+                hb.append(w[1:])
+            return np.vstack(a), np.vstack(b), np.concatenate(ha), np.concatenate(hb)
+
+        self._a, self._b, self._ha, self._hb = chords(1)
+        self._a2, self._b2, self._ha2, self._hb2 = chords(2)
 
     # --- queries ------------------------------------------------------------------------------
 
@@ -194,12 +199,14 @@ class World:
         p = p + right * st.lateral
         return float(p[0]), float(p[1]), float((h + st.heading_error) % 360.0)
 
-    def road_near(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> RoadPatch:
-        """The lane segments that matter for points inside the box [lo, hi] (east, north)."""
-        reach = float(self._hb.max()) + 0.5
-        a, b = self._a, self._b
+    def road_near(self, lo: NDArray[np.float64], hi: NDArray[np.float64], coarse: bool = False) -> RoadPatch:
+        """The lane segments that matter for points inside the box [lo, hi] (east, north).
+        `coarse` joins every other centreline point (0.5 m chords: a few mm off on tight curves,
+        half the work; the LIDAR uses it)."""
+        a, b, ha, hb = (self._a2, self._b2, self._ha2, self._hb2) if coarse else (self._a, self._b, self._ha, self._hb)
+        reach = float(hb.max()) + 0.5
         keep = ~((np.minimum(a, b) > hi + reach).any(axis=1) | (np.maximum(a, b) < lo - reach).any(axis=1))
-        return RoadPatch(a[keep], b[keep], self._ha[keep], self._hb[keep])
+        return RoadPatch(a[keep], b[keep], ha[keep], hb[keep])
 
     def road_distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """Signed distance of points to the road edge, m: negative on the road, + outside."""
