@@ -20,7 +20,7 @@ from hal.camera import CameraError, CameraNotFound, SpecError, open_camera
 from hal.camera.v4l2 import ioctl as io
 from hal.camera.v4l2.negotiate import VideoFormat, fourcc_to_int, fourcc_to_str, negotiate
 from hal.camera.v4l2.query import device_index, list_devices
-from hal.camera.v4l2.timing import StampSequencer, raw_to_image
+from hal.camera.v4l2.timing import StampSequencer, manual_exposure_us, raw_to_image
 from topics.messages import PixelEncoding as E
 
 MS = 1_000_000
@@ -173,3 +173,9 @@ def test_raw_buffers_take_the_frame_shape() -> None:
     assert raw_to_image(np.zeros((4, 6), np.uint8), 6, 4, E.MONO8).shape == (4, 6)
     with pytest.raises(ValueError, match="short"):
         raw_to_image(np.zeros(10, np.uint8), 6, 4, E.YUYV)
+
+
+def test_exposure_is_known_only_under_manual_exposure() -> None:
+    assert manual_exposure_us(1, 156) == 15600.0  # 100 us units
+    assert manual_exposure_us(3, 156) is None  # aperture priority: auto
+    assert manual_exposure_us(1, 0) is None

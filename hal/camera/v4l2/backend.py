@@ -5,7 +5,8 @@ Opening checks the node with VIDIOC_QUERYCAP first (so "no device", "not a V4L2 
 granted and decides with the pure `negotiate`. Frames carry the driver's buffer timestamp
 (CAP_PROP_POS_MSEC, CLOCK_MONOTONIC) moved to wall-clock time. OpenCV does not expose the
 driver's buffer sequence number, so frames are numbered from the timestamps: a gap of n
-periods between two buffers counts n - 1 dropped frames (`hal.camera.v4l2.timing`).
+periods between two buffers counts n - 1 dropped frames (`hal.camera.v4l2.timing`). The
+exposure is reported only under manual exposure (read once at open).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from hal.camera.v4l2.negotiate import (
     fourcc_to_str,
     negotiate,
 )
-from hal.camera.v4l2.timing import StampSequencer, raw_to_image
+from hal.camera.v4l2.timing import StampSequencer, manual_exposure_us, raw_to_image
 
 PARAMS = {
     "width": positive_int(),
@@ -91,6 +92,8 @@ class V4L2Camera:
                                decision.warnings)
         self.sequencer = StampSequencer(round(1e9 / fps) if fps else 0)
         self.dropped = 0
+        self.exposure_us = manual_exposure_us(self.cap.get(cv2.CAP_PROP_AUTO_EXPOSURE),
+                                              self.cap.get(cv2.CAP_PROP_EXPOSURE))
 
     def _apply(self, asked: VideoFormat, buffers: int) -> None:
         c = self.cap
@@ -123,7 +126,7 @@ class V4L2Camera:
             raise CameraDisconnected(f"camera {self.spec.text}: bad buffer: {exc}") from None
         seq, gap = self.sequencer.feed(mono_ns)
         self.dropped += gap
-        return Frame(img, self.encoding, mono_ns + (now_wall - now_mono), seq, None)
+        return Frame(img, self.encoding, mono_ns + (now_wall - now_mono), seq, self.exposure_us)
 
     def close(self) -> None:
         self.cap.release()
