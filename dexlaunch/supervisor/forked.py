@@ -48,6 +48,11 @@ class ForkedProcess:
             self.returncode = 255  # someone else reaped it; report a failure
         self._done.set_result(self.returncode)
 
+    def close_output(self) -> None:
+        """Stop reading the module's output (its own children may keep the pipe open)."""
+        if self._transport is not None:
+            self._transport.close()
+
     async def wait(self) -> int:
         return await asyncio.shield(self._done)
 

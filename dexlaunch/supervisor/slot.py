@@ -27,13 +27,15 @@ HANDBACK_S = 10.0  # longest wait for an attached copy's token to go before star
 
 class Slot:
     def __init__(self, spec: ModuleSpec, bus: BusConfig, log: IO[str] | None, emit: Emit,
-                 echo: Callable[[Slot, str], None] | None, zygote: Zygote | None = None) -> None:
+                 echo: Callable[[Slot, str], None] | None, zygote: Zygote | None = None,
+                 grace_s: float = 5.0) -> None:
         self.spec = spec
         self.bus = bus
         self.log = log
         self.emit = emit
         self.echo = echo
         self.zygote = zygote
+        self.grace_s = grace_s
         self.tracker = RestartTracker(spec.restart)
         self.state = "pending"  # starting running backoff attached exited failed stopped
         self.proc: asyncio.subprocess.Process | ForkedProcess | None = None
@@ -168,9 +170,13 @@ class Slot:
             waker.cancel()
             self.wake.clear()
             if self.attached_by and not ended.done():
-                await self.stop_process(5.0)
+                await self.stop_process(self.grace_s)
         code = ended.result()
+        # A module's own children may hold its output open: read what is left, then stop.
         await asyncio.wait({pump}, timeout=1.0)
+        pump.cancel()
+        if isinstance(proc, ForkedProcess):
+            proc.close_output()
         why = self._watchdog_fired or describe_exit(code)
         return code, why
 
