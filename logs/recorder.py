@@ -67,6 +67,7 @@ class Recorder(Module):
         self.on("dex/control/log", self.on_control)
         self.every(1.0, self._report)
         self._auto_batch = p.batch or default_batch()
+        self.message = "idle"
         if p.autostart:
             await self._begin_recording(self._auto_batch)
 
@@ -112,6 +113,7 @@ class Recorder(Module):
             return
         self.batch = batch
         self.last_error = ""
+        self.message = self.describe()
 
     async def _end_recording(self) -> None:
         rec, self.recording = self.recording, None
@@ -120,6 +122,7 @@ class Recorder(Module):
             self.done.append(rec)
             if rec.error:
                 self.last_error = rec.error
+            self.message = self.last_error or "idle"
 
     def _report(self) -> None:
         rec = self.recording
