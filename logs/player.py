@@ -160,12 +160,7 @@ class Player:
                 continue
             self._emit(rec)
             self._next = next(self._it, None)
+        end = self.position()
         with self._lock:
-            self._anchor_log = self.position_unlocked()
+            self._anchor_log = end  # the bar and the clock stay where playback ended
             self.finished = True
-
-    def position_unlocked(self) -> int:
-        if self.paused:
-            return self._anchor_log
-        t = self._anchor_log + int((time.monotonic() - self._anchor_wall) * self.rate * 1e9)
-        return min(t, self.t_end)
