@@ -43,7 +43,8 @@ class EmulatorStats:
     truncate_faults: int = 0
     garbage_faults: int = 0
     drop_faults: int = 0
-    last_byte_ns: dict[int, int] = field(default_factory=dict)  # scan index -> monotonic ns
+    # (scan index, monotonic ns when its last byte was written), if record_last_bytes
+    last_bytes: list[tuple[int, int]] = field(default_factory=list)
 
 
 @dataclass
@@ -192,7 +193,7 @@ class Emulator:
                 if cur_off >= len(cur.data):
                     line_free_at = cur_start + len(cur.data) * byte_s
                     if cur.scan is not None and self.record_last_bytes:
-                        self.stats.last_byte_ns[cur.scan] = time.monotonic_ns()
+                        self.stats.last_bytes.append((cur.scan, time.monotonic_ns()))
                     if cur.reaction is not None:
                         if cur.reaction.new_baud:
                             dev.baud = cur.reaction.new_baud
