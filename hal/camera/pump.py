@@ -41,7 +41,8 @@ class PumpStats:
     dropped: int = 0  # frames the device skipped (sequence gaps)
     late: int = 0  # reads more than half a period after their slot
     decimated: int = 0  # frames left out to hold the node's rate
-    reconnects: int = 0
+    reconnects: int = 0  # times the camera came back after it was lost
+    retries: int = 0  # failed attempts to open it
     connected: bool = False
     finished: bool = False  # a recording ended
     last_error: str = ""
@@ -49,7 +50,7 @@ class PumpStats:
     def summary(self) -> str:
         state = "connected" if self.connected else ("finished" if self.finished else "waiting for camera")
         text = (f"{state}; frames {self.frames} published {self.published} dropped {self.dropped} "
-                f"late {self.late} reconnects {self.reconnects}")
+                f"late {self.late} reconnects {self.reconnects} retries {self.retries}")
         return text + (f"; last error: {self.last_error}" if self.last_error else "")
 
 
@@ -139,11 +140,15 @@ class CameraPump:
     # ---- the thread --------------------------------------------------------------------------
     def run(self, stop: threading.Event) -> None:
         backoff = RETRY_MIN_S
+        lost = False
         try:
             while not stop.is_set():
                 try:
                     cam = self.camera or self.open()
                     backoff = RETRY_MIN_S
+                    if lost:
+                        self.stats.reconnects += 1
+                        lost = False
                     while not stop.is_set():
                         self.step(cam)
                 except EndOfStream as exc:
@@ -151,11 +156,12 @@ class CameraPump:
                     self.stats.last_error = str(exc)
                     return
                 except (CameraNotFound, CameraDisconnected) as exc:
+                    lost = lost or self.stats.frames > 0
                     self._lost(exc)
                     if stop.wait(backoff):
                         return
                     backoff = min(RETRY_MAX_S, backoff * 2)
-                    self.stats.reconnects += 1
+                    self.stats.retries += 1
         finally:
             self.close()
 

@@ -96,6 +96,43 @@ def test_node_publishes_the_video_at_15_hz(hub) -> None:
         sub.undeclare()
 
 
+def test_node_reconnects_when_the_camera_comes_back(hub, tmp_path) -> None:
+    from tests.camera.recordings import write_pngs
+
+    bus, ep = hub
+    folder = write_pngs(tmp_path / "cam", 4)
+    away = tmp_path / "away"
+    frames: list[float] = []
+    sub = declare_decoding(bus.session, "dex/camera/side_left/frame", CameraFrame,
+                           lambda _k, _m: frames.append(time.monotonic()))
+    status = bus.latest("dex/status/camera_sl", timeout=5.0, model=ModuleStatus)
+
+    def wait(pred, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if pred():
+                return True
+            time.sleep(0.05)
+        return bool(pred())
+
+    proc = start_node(ep, {"spec": f"images:{folder}?fps=20&loop=1", "camera_id": "side_left"},
+                      name="camera_sl")
+    try:
+        assert wait(lambda: len(frames) >= 10, 20), "no frames from the node"
+        folder.rename(away)  # unplugged
+        assert wait(lambda: (st := status.get()) is not None
+                    and st.message.startswith("waiting for camera") and "last error" in st.message, 10)
+        n = len(frames)
+        away.rename(folder)  # plugged back in
+        assert wait(lambda: len(frames) >= n + 10, 10), "frames did not resume"
+        assert wait(lambda: "connected; " in status.get().message and
+                    "reconnects 1 " in status.get().message, 5), status.get().message
+        assert stop(proc) == 0
+    finally:
+        stop(proc)
+        sub.undeclare()
+
+
 def test_bad_spec_is_refused_before_running(hub) -> None:
     _bus, ep = hub
     proc = start_node(ep, {"spec": "webcam0", "camera_id": "front_center"})

@@ -98,7 +98,7 @@ def test_reconnects_when_the_camera_comes_back(tmp_path: Path) -> None:
         assert len(out) == n_gone  # nothing while it is gone
         away.rename(folder)  # and plugged back in
         assert wait_until(lambda: len(out) >= n_gone + 5, 10)
-        assert pump.stats.reconnects >= 1 and pump.stats.connected
+        assert pump.stats.reconnects == 1 and pump.stats.connected and pump.stats.retries >= 1
         assert "disappeared" in pump.stats.last_error or "no image files" in pump.stats.last_error
     finally:
         stop.set()
