@@ -1,4 +1,5 @@
-"""Pure timing cores: drift-free release times, rate decimation and sequence-gap counting.
+"""Pure timing cores: drift-free release times, rate decimation, sequence gaps, late reads,
+and frame numbers from driver timestamps.
 
 No clock is read here; callers pass `now_ns`. A schedule is absolute (frame k is due at
 start + offset_k), so waiting errors never accumulate the way repeated sleep(period) does.
@@ -118,3 +119,26 @@ class LateReads:
 
     def reset(self) -> None:
         self.next_ns = None
+
+
+class StampSequencer:
+    """Numbers frames from their driver timestamps, counting missing periods as drops.
+
+    A gap of 2.4 periods between two buffers means one frame between them was dropped; a gap
+    under 1.5 periods means none. Without a known period every frame is simply the next one.
+    """
+
+    def __init__(self, period_ns: int) -> None:
+        self.period_ns = period_ns
+        self.last_ns: int | None = None
+        self.sequence = -1
+
+    def feed(self, stamp_ns: int) -> tuple[int, int]:
+        """(sequence number, frames dropped just before this one)."""
+        gap = 0
+        if self.last_ns is not None and self.period_ns > 0:
+            steps = round((stamp_ns - self.last_ns) / self.period_ns)
+            gap = max(0, steps - 1)
+        self.sequence += 1 + gap
+        self.last_ns = stamp_ns
+        return self.sequence, gap

@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 
 from hal.camera import CameraError, CameraNotFound, SpecError, open_camera
+from hal.camera.pacing import StampSequencer
 from hal.camera.v4l2 import ioctl as io
 from hal.camera.v4l2.negotiate import VideoFormat, fourcc_to_int, fourcc_to_str, negotiate
 from hal.camera.v4l2.query import device_index, list_devices
-from hal.camera.v4l2.timing import StampSequencer, manual_exposure_us, raw_to_image
+from hal.camera.v4l2.timing import manual_exposure_us, raw_to_image
 from topics.messages import PixelEncoding as E
 
 MS = 1_000_000

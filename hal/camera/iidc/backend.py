@@ -21,9 +21,9 @@ from hal.camera.frame import Frame
 from hal.camera.iidc import binding as b
 from hal.camera.iidc import modes as m
 from hal.camera.iidc.unpack import encoding_of, unpack
+from hal.camera.pacing import StampSequencer
 from hal.camera.registry import register_backend
 from hal.camera.spec import CameraSpec, Param, positive_float, positive_int
-from hal.camera.v4l2.timing import StampSequencer
 
 PARAMS = {
     "mode": Param(m.parse_mode, m.VIDEO_MODES[67], None, "a mode such as 640x480_YUV422"),

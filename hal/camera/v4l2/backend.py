@@ -5,7 +5,7 @@ Opening checks the node with VIDIOC_QUERYCAP first (so "no device", "not a V4L2 
 granted and decides with the pure `negotiate`. Frames carry the driver's buffer timestamp
 (CAP_PROP_POS_MSEC, CLOCK_MONOTONIC) moved to wall-clock time. OpenCV does not expose the
 driver's buffer sequence number, so frames are numbered from the timestamps: a gap of n
-periods between two buffers counts n - 1 dropped frames (`hal.camera.v4l2.timing`). The
+periods between two buffers counts n - 1 dropped frames (`hal.camera.pacing.StampSequencer`). The
 exposure is reported only under manual exposure (read once at open).
 """
 
@@ -20,6 +20,7 @@ import numpy as np
 from hal.camera.base import CameraInfo
 from hal.camera.errors import CameraDisconnected, CameraError, UnsupportedMode
 from hal.camera.frame import Frame
+from hal.camera.pacing import StampSequencer
 from hal.camera.registry import register_backend
 from hal.camera.spec import CameraSpec, choice, positive_float, positive_int
 from hal.camera.v4l2 import query
@@ -30,7 +31,7 @@ from hal.camera.v4l2.negotiate import (
     fourcc_to_str,
     negotiate,
 )
-from hal.camera.v4l2.timing import StampSequencer, manual_exposure_us, raw_to_image
+from hal.camera.v4l2.timing import manual_exposure_us, raw_to_image
 
 PARAMS = {
     "width": positive_int(),

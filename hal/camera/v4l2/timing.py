@@ -1,33 +1,10 @@
-"""Pure helpers of the V4L2 backend: frame numbers from buffer timestamps, raw buffer shapes."""
+"""Pure helpers of the V4L2 backend: raw buffer shapes and the exposure reading."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from topics.messages import CHANNELS, PixelEncoding
-
-
-class StampSequencer:
-    """Numbers frames from their driver timestamps, counting missing periods as drops.
-
-    A gap of 2.4 periods between two buffers means one frame between them was dropped; a gap
-    under 1.5 periods means none. Without a known period every frame is simply the next one.
-    """
-
-    def __init__(self, period_ns: int) -> None:
-        self.period_ns = period_ns
-        self.last_ns: int | None = None
-        self.sequence = -1
-
-    def feed(self, stamp_ns: int) -> tuple[int, int]:
-        """(sequence number, frames dropped just before this one)."""
-        gap = 0
-        if self.last_ns is not None and self.period_ns > 0:
-            steps = round((stamp_ns - self.last_ns) / self.period_ns)
-            gap = max(0, steps - 1)
-        self.sequence += 1 + gap
-        self.last_ns = stamp_ns
-        return self.sequence, gap
 
 
 def raw_to_image(raw: np.ndarray, width: int, height: int, encoding: PixelEncoding) -> np.ndarray:
