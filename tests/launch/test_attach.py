@@ -70,15 +70,21 @@ def test_user_errors_of_attach_and_ps_are_plain(tmp_path: Path) -> None:
     man = write_manifest(tmp_path / "none.yaml", "none", [{"name": "pc", "listen": [ep]}], [
         {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc"}])
 
-    def run(*args: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run([PY, "-m", "dexlaunch", *args], cwd=REPO, capture_output=True,
-                              text=True, timeout=30)
+    def start(*args: str) -> subprocess.Popen[str]:
+        return subprocess.Popen([PY, "-m", "dexlaunch", *args], cwd=REPO, text=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
-    bad = run("attach", str(man), "tick", "--param", "rate_hz=fast")
+    def done(proc: subprocess.Popen[str]) -> subprocess.CompletedProcess[str]:
+        out, err = proc.communicate(timeout=30)
+        return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+    # All three at once: each is a fresh interpreter, and `ps` waits for a connect timeout.
+    procs = [start("attach", str(man), "tick", "--param", "rate_hz=fast"),
+             start("attach", str(man), "nobody"),
+             start("ps", str(man))]  # no launcher is running
+    bad, unknown, alone = (done(p) for p in procs)
     assert bad.returncode == 2 and "parameter rate_hz" in bad.stderr and "'fast'" in bad.stderr
-    unknown = run("attach", str(man), "nobody")
     assert unknown.returncode == 2 and "no module 'nobody'" in unknown.stderr
-    alone = run("ps", str(man))  # no launcher is running
     assert alone.returncode == 1 and "no launcher reachable" in alone.stderr
     for out in (bad, unknown, alone):
         assert "Traceback" not in out.stderr
