@@ -48,11 +48,12 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     lock = threading.Lock()
 
     def on(sample) -> None:
+        arrived = time.monotonic()
         att = sample.attachment
         data, _schema, _stamp = from_sample(sample.payload.to_bytes(),
                                             None if att is None else att.to_bytes())
         with lock:
-            got.append((time.monotonic(), str(sample.key_expr), data))
+            got.append((arrived, str(sample.key_expr), data))
 
     subs = [bus.session.declare_subscriber(t, on) for t in TOPICS]
     play = procs([*DEX, "play", str(out), "--connect", ep, "--topics", *TOPICS, "--delay", "1"])
@@ -65,12 +66,14 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     for topic in TOPICS:  # every payload, byte for byte, in order on each topic
         assert [d for _, t, d in got if t == topic] == [d for t, _, d in recorded if t == topic]
     # Across topics the order is the recorded one, except that two messages on different
-    # topics recorded less than 2 ms apart may arrive swapped (separate Zenoh publishers).
+    # topics sent a few ms apart may reach this process's callbacks swapped: they run on
+    # different Zenoh threads, and a thread can wait one GIL switch interval (5 ms) and more on
+    # a loaded machine.
     index = {(t, d): k for k, (t, _, d) in enumerate(recorded)}
     order = [index[(t, d)] for _, t, d in got]
     for a, b in zip(order, order[1:], strict=False):
         if b < a:
-            assert recorded[a][1] - recorded[b][1] < 2_000_000, (a, b)
+            assert recorded[a][1] - recorded[b][1] < 10_000_000, (a, b)
     arrival = np.empty(len(recorded))
     for (w, _t, _d), k in zip(got, order, strict=True):
         arrival[k] = w
