@@ -1,7 +1,8 @@
 """Benchmark of `dexlaunch up` (thesis 5.1): time until 12 modules are live, against 12 bare
 `python -c 'import zenoh'` starts in the same run, and the supervisor's own CPU while idle.
 
-Prints one JSON object. Goals: up_to_live / bare_starts <= 1.5; supervisor idle CPU < 2% of a
+Prints one JSON object. Goals: up_to_live / bare_starts <= 1.5 (the bare starts run at once,
+the stricter reading; the one-by-one figure is printed too); supervisor idle CPU < 2% of a
 core (compared against the mean CPU of one of its own modules, measured in the same window).
 """
 
@@ -31,10 +32,19 @@ def free_port() -> int:
 
 
 def bare_starts() -> float:
+    """12 `python -c 'import zenoh'` started at once (as the launcher starts its modules)."""
     t0 = time.monotonic()
     procs = [subprocess.Popen([sys.executable, "-c", "import zenoh"]) for _ in range(N)]
     for p in procs:
         p.wait(timeout=60)
+    return time.monotonic() - t0
+
+
+def bare_starts_one_by_one() -> float:
+    """The same 12, one after another: the other reading of "12 bare starts"."""
+    t0 = time.monotonic()
+    for _ in range(N):
+        subprocess.run([sys.executable, "-c", "import zenoh"], check=True, timeout=60)
     return time.monotonic() - t0
 
 
@@ -94,12 +104,13 @@ def up_once(tmp: Path, measure_idle_s: float = 0.0) -> dict[str, float]:
 
 
 def main() -> None:
-    bare, up, router = [], [], []
+    bare, serial, up, router = [], [], [], []
     idle: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         for r in range(ROUNDS):  # interleaved, so both see the same machine load
             bare.append(bare_starts())
+            serial.append(bare_starts_one_by_one())
             res = up_once(tmp, measure_idle_s=5.0 if r == ROUNDS - 1 else 0.0)
             up.append(res["live_s"])
             router.append(res["router_s"])
@@ -113,6 +124,8 @@ def main() -> None:
         "launcher_ready_s": round(med(router), 3),
         "up_vs_bare_ratio": round(med(up) / med(bare), 2),
         "goal_up_vs_bare_ratio_max": 1.5,
+        "bare_import_zenoh_x12_one_by_one_s": round(med(serial), 3),
+        "up_vs_bare_one_by_one_ratio": round(med(up) / med(serial), 2),
         "supervisor_idle_cpu_pct_of_core": round(idle["supervisor_cpu_pct"], 2),
         "module_idle_cpu_pct_mean": round(idle["module_cpu_pct_mean"], 2),
         "supervisor_vs_module_cpu_ratio": round(
