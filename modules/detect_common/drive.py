@@ -41,7 +41,7 @@ def scene_road(scene: str, k: int) -> Road:
     if scene == "plumbrook":
         return two_lane_road(**common, paint=(), margin=0.0)
     if scene == "paved_border":
-        return two_lane_road(**common, paint=(), margin=0.0, shoulder=PAVEMENT, shoulder_grain=7.0)
+        return two_lane_road(**common, paint=(), margin=0.0, shoulder=PAVEMENT, shoulder_grain=6.0)
     if scene == "wide":
         return two_lane_road(**common, paint=(), margin=0.0, lane=7.0)
     raise ValueError(f"unknown scene {scene!r}; known: {', '.join(CAMERA_SCENES)}")

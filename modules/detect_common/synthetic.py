@@ -170,7 +170,7 @@ class LidarRoad:
     noise: float = 0.01  # m range noise
     refl_noise: float = 6.0
     grazing_glare: float = 0.0  # extra reflectivity for beams shallower than `glare_below` (false highs)
-    glare_below: float = 10.0  # deg
+    glare_below: float = 6.0  # deg
 
 
 def lidar_scan(road: LidarRoad, cal: LidarCalibration, rng: np.random.Generator, stamp: int = 0,

@@ -43,10 +43,11 @@ def flat(z: np.ndarray, half: int, tol: float) -> np.ndarray:
 
 
 def curb_steps(xyz: np.ndarray, half: int, min_h: float, max_h: float, flat_tol: float,
-               range_edges: np.ndarray, min_range_edge: float) -> np.ndarray:
+               range_edges: np.ndarray, min_range_edge: float, road_tol: float = 0.1) -> np.ndarray:
     """Indices of beams at a curb: a height step of min_h..max_h between flat ground on each
-    side within `half` beams, where the normalised range edge also fires. The returned beam is
-    the one on the lower (road) side of the step."""
+    side within `half` beams, where the normalised range edge also fires and the lower side is
+    the road (within `road_tol` of the ground plane z = 0; a step up from a raised shoulder to a
+    barrier is not a curb). The returned beam is the one on the lower (road) side."""
     z = xyz[:, 2]
     n = z.size
     is_flat = flat(z, max(1, half // 2), flat_tol)
@@ -55,10 +56,12 @@ def curb_steps(xyz: np.ndarray, half: int, min_h: float, max_h: float, flat_tol:
     while i < n - half:
         lo, hi = z[i - half], z[i + half]
         step = hi - lo
-        if (np.isfinite(step) and min_h <= abs(step) <= max_h and is_flat[i - half] and is_flat[i + half]
+        seg = z[i - half: i + half + 1]
+        # Anything taller inside the step's neighbourhood (a barrier, a car) is no curb.
+        tall = np.isfinite(seg).all() and float(np.ptp(seg)) > max_h + flat_tol
+        if (np.isfinite(step) and min_h <= abs(step) <= max_h and not tall and abs(min(lo, hi)) <= road_tol and is_flat[i - half] and is_flat[i + half]
                 and range_edges[i - half: i + half + 1].max() >= min_range_edge):
             # The road side is the lower one; take its beam nearest the step.
-            seg = z[i - half: i + half + 1]
             low_side = seg < min(lo, hi) + flat_tol
             idx = np.flatnonzero(low_side)
             j = i - half + (idx.max() if step > 0 else idx.min())

@@ -21,6 +21,16 @@ def drive(core: LidarRoad, world: World, scans: int, speed: float = 10.0, yaw_ra
     return core.fit()
 
 
+def test_a_barrier_on_a_raised_shoulder_is_no_curb() -> None:
+    from modules.lidar_road.profile import curb_steps
+
+    x = np.linspace(-1, 3, 81)
+    z = np.where(x > 1.0, 0.15, 0.0) + np.where(x > 2.0, 0.25, 0.0)  # curb, then a step up off the road
+    xyz = np.column_stack([x, np.full_like(x, 8.0), z])
+    idx = curb_steps(xyz, 4, 0.07, 0.4, 0.04, np.full_like(x, 1.0), 0.005)
+    assert np.round(x[idx], 2).tolist() == [1.0]
+
+
 def test_one_scan_tells_curbs_from_paint() -> None:
     f = LidarRoad().features(lidar_scan(scene_lidar("nqe_curbs"), CAL, np.random.default_rng(0)), CAL)
     assert sorted(np.round(f.curbs[:, 0], 1).tolist()) == [-5.4, 1.8]
@@ -28,9 +38,10 @@ def test_one_scan_tells_curbs_from_paint() -> None:
 
 
 def test_shallow_beams_do_not_make_paint() -> None:
-    world = World(left=-5.4, right=1.8, curb_height=0.0, paint_x=(), grazing_glare=150.0)
+    # This scanner's side beams meet the ground at 9-10 deg: glints there, filtered below 10.
+    world = World(left=-5.4, right=1.8, curb_height=0.0, paint_x=(), grazing_glare=150.0, glare_below=10.0)
     scan = lidar_scan(world, CAL, np.random.default_rng(0))
-    f = LidarRoad().features(scan, CAL)
+    f = LidarRoad(LidarRoadParams(min_grazing=10.0)).features(scan, CAL)
     assert len(f.paint) == 0 and len(f.false_paint) > 0
     unfiltered = LidarRoad(LidarRoadParams(min_grazing=0.0)).features(scan, CAL)
     assert len(unfiltered.paint) > 0  # without the filter the glare reads as paint

@@ -1,0 +1,188 @@
+"""The detectors on hal.sim's presets (issue 9 acceptance): a lockstep drive of a scenario,
+DEXTER's cameras rendered by hal.sim, LIDAR scans by its LidarSim, and each detection compared
+with the world's true lines (every painted stripe and every lane edge, as polylines).
+
+    python -m tests.detectors.simdrive [--frames 200] [--only rake_edge:nqe,lidar_road:nqe]
+
+prints one JSON object: per detector and scenario, lateral error at 5-20 m of detections within
+50 cm of a true line (median, p95), false lines (farther than 50 cm) per frame, and the
+confidence distribution of all lines and of the false ones. It lives under tests/ because
+modules may not import hal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from hal.sim.ground import paint_lines
+from hal.sim.ground_cache import load_ground
+from hal.sim.lidar import LidarSim
+from hal.sim.render import CameraRenderer
+from hal.sim.rig import cameras, lidar_calibration
+from hal.sim.runner import run_lockstep
+from hal.sim.scenario import load_scenario
+from hal.sim.world import World
+from modules.detect_common.catalog import DETECTORS
+from modules.lanegeom import Fit
+from modules.lidar_road.core import LidarRoad, motion_between
+from tests.conftest import REPO
+from topics.messages import LidarScan
+
+SCENARIOS = REPO / "scenarios"
+# Where the thesis says each works, and where it is weak (6.1-6.5, 10).
+CASES = {
+    "edge_crawler": {"works": ["nqe", "plumbrook"], "weak": ["quad"]},
+    "rake_edge": {"works": ["nqe"], "weak": ["beachwood"]},
+    "color_roadbed": {"works": ["plumbrook", "beachwood"], "weak": ["quad"]},
+    "texture_road": {"works": ["plumbrook", "beachwood"], "weak": ["nqe"]},
+    "side_camera": {"works": ["plumbrook"], "weak": ["quad"]},
+    "lidar_road": {"works": ["nqe"], "weak": ["plumbrook"]},
+}
+
+
+def true_polylines(world: World) -> list[np.ndarray]:
+    """Every painted stripe's centre and every lane's two edges, (n, 2) east/north."""
+    lines = [p.points for p in paint_lines(world)]
+    for lane in world.lanes.values():
+        lines += list(lane.edges())
+    return lines
+
+
+def to_local(en: np.ndarray, east: float, north: float, heading_deg: float) -> np.ndarray:
+    h = np.radians(heading_deg)
+    d = en - np.array([east, north])
+    fwd = np.array([np.sin(h), np.cos(h)])
+    right = np.array([np.cos(h), -np.sin(h)])
+    return np.column_stack([d @ right, d @ fwd])
+
+
+def polyline_distance(pts: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance of each point to a polyline (nearest segment)."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    t = np.clip(np.einsum("psk,sk->ps", pts[:, None, :] - a[None], ab) / np.maximum((ab**2).sum(1), 1e-12), 0, 1)
+    proj = a[None] + t[..., None] * ab[None]
+    return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(-1)).min(axis=1)
+
+
+class Score:
+    def __init__(self, near: float = 5.0, far: float = 20.0) -> None:
+        self.near, self.far = near, far
+        self.errors: list[float] = []
+        self.conf: list[float] = []
+        self.false_conf: list[float] = []
+        self.frames = 0
+        self.matched_frames = 0
+
+    def add(self, fits: list[Fit], truth_local: list[np.ndarray]) -> None:
+        self.frames += 1
+        lines = []
+        for ln in truth_local:
+            keep = (ln[:, 1] > self.near - 15) & (ln[:, 1] < self.far + 15) & (np.abs(ln[:, 0]) < 30)
+            if keep.sum() >= 2:
+                lines.append(ln[keep])
+        matched = False
+        for f in fits:
+            self.conf.append(f.strength)
+            y = np.arange(max(self.near, f.start), min(self.far, f.valid_length) + 1e-9, 1.0)
+            if y.size == 0 or not lines:
+                continue
+            pts = np.column_stack([f.x_at(y), y])
+            dist = min((polyline_distance(pts, ln) for ln in lines), key=lambda d: float(d.mean()))
+            if float(dist.max()) > 0.5:
+                self.false_conf.append(f.strength)
+            else:
+                self.errors += dist.tolist()
+                matched = True
+        self.matched_frames += matched
+
+    def summary(self) -> dict:
+        e, c = np.asarray(self.errors), np.asarray(self.conf)
+        q = lambda a, p: round(float(np.percentile(a, p)), 3) if a.size else None  # noqa: E731
+        return {"frames": self.frames, "median_m": q(e, 50), "p95_m": q(e, 95),
+                "false_per_frame": round(len(self.false_conf) / max(self.frames, 1), 3),
+                "frames_with_a_true_line": round(self.matched_frames / max(self.frames, 1), 3),
+                "confidence": {"p50": q(c, 50), "p90": q(c, 90), "max": q(c, 100)},
+                "false_confidence": {"p50": q(np.asarray(self.false_conf), 50),
+                                     "max": q(np.asarray(self.false_conf), 100)}}
+
+
+def camera_eval(detector: str, scenario: str, frames: int) -> dict:
+    world = World(load_scenario(SCENARIOS / f"{scenario}.yaml"))
+    cam = "side_right" if detector == "side_camera" else "front_center"
+    renderer = CameraRenderer(cameras(world.scenario)[cam], load_ground(world), world.scenario.lighting, 7)
+    cal = renderer.calibration
+    core_cls, p_cls = DETECTORS[detector].load()
+    params = {"side": "right"} if detector == "side_camera" else {}
+    core = core_cls(p_cls(**params))
+    poses = run_lockstep(world).poses
+    step = max(1, len(poses) // frames)
+    truth = true_polylines(world)
+    score = Score(*((0.0, 8.0) if detector == "side_camera" else (5.0, 20.0)))
+    for k, pose in enumerate(poses[::step][:frames]):
+        img, _ = renderer.render(pose.x, pose.y, pose.heading, k)
+        det = core.detect(img, cal, None)
+        score.add(det.fits, [to_local(t, pose.x, pose.y, pose.heading) for t in truth])
+    return score.summary()
+
+
+def lidar_eval(scenario: str, frames: int) -> dict:
+    """75 Hz scans between 10 Hz reads, poses interpolated along the lockstep run."""
+    world = World(load_scenario(SCENARIOS / f"{scenario}.yaml"))
+    cal = lidar_calibration(world.scenario)
+    sim = LidarSim(world, load_ground(world), cal, 11)
+    run = run_lockstep(world)
+    core = LidarRoad()
+    truth = true_polylines(world)
+    score = Score(-5.0, 7.0)
+    k = 0
+    for i in range(min(frames, len(run.poses) - 1)):
+        a, b, st = run.poses[i], run.poses[i + 1], run.states[i]
+        for j in range(7):
+            f = j / 7
+            e, n = a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)
+            h = a.heading + f * (((b.heading - a.heading) + 180) % 360 - 180)
+            ranges, refl = sim.scan(e, n, h, k)
+            k += 1
+            flags = np.where(np.isfinite(ranges), 0, 0x1FFF).astype(np.uint16)
+            scan = LidarScan(stamp=k, ranges=ranges.astype(np.float32), flags=flags, reflectivity=refl,
+                             start_angle=sim_start(), resolution=sim_step())
+            core.add(scan, cal, motion_between(st.speed, st.yaw_rate, 1 / 70))
+        score.add(core.fit().fits, [to_local(t, b.x, b.y, b.heading) for t in truth])
+    return score.summary()
+
+
+def sim_start() -> float:
+    from hal.sim.lidar import START_DEG
+
+    return float(START_DEG)
+
+
+def sim_step() -> float:
+    from hal.sim.lidar import STEP_DEG
+
+    return float(STEP_DEG)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--frames", type=int, default=200)
+    ap.add_argument("--only", default="", help="detector:scenario pairs, comma separated")
+    args = ap.parse_args(argv)
+    pairs = [tuple(p.split(":")) for p in args.only.split(",") if p] or [
+        (d, s) for d, c in CASES.items() for s in c["works"] + c["weak"]]
+    out: dict = {"frames": args.frames, "results": {}}
+    for det, scen in pairs:
+        case = "works" if scen in CASES[det]["works"] else "weak"
+        res = lidar_eval(scen, args.frames) if det == "lidar_road" else camera_eval(det, scen, args.frames)
+        out["results"].setdefault(det, {})[scen] = res | {"case": case}
+        print(json.dumps({det: {scen: out["results"][det][scen]}}), flush=True)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
