@@ -68,6 +68,7 @@ class ControllerGps:
     def __init__(self, model: GpsModel, position) -> None:  # position: () -> true (east, north)
         self.model, self.position, self.t = model, position, 0.0
         self.bias = np.zeros(2)
+        self.error = np.zeros(2)  # believed - true of the last reported fix
 
     @property
     def ok(self) -> bool:
@@ -80,4 +81,5 @@ class ControllerGps:
         true_en = np.asarray(self.position(), float)
         fix = self.model.step(self.t, true_en)
         self.bias = fix.bias
-        return fix.en - true_en, 0.0, fix.ok
+        self.error = fix.en - true_en
+        return self.error.copy(), 0.0, fix.ok

@@ -284,6 +284,11 @@ class _Features:
         self.shadow_dir = np.array([np.sin(away), np.cos(away)])
         self.shadow_len = 1.0 / np.tan(np.radians(light.sun_elevation))  # per m of height
         self.paint: list[PaintLine] = []
+        # Where the route jumps from one lane's end to the next lane's entry (an intersection
+        # or a lane change): pave the gap so the route never crosses grass.
+        pts, w = world.route.curve.points, world.route.widths
+        gaps = np.flatnonzero(np.linalg.norm(np.diff(pts, axis=0), axis=1) > 0.6)
+        self.joins = [(pts[i], pts[i + 1], float(w[i])) for i in gaps]
         for lane in world.lanes.values():
             self._decorate(lane, rng)
             self.paint.extend(self._paint_lines(lane))
@@ -329,6 +334,16 @@ class _Features:
             self._sidewalk(cv, lane, layer)
         for lane in lanes:
             self._road(cv, lane, layer)
+        first = self.world.lanes[self.world.pieces[0].lane].preset
+        join_mask = layer(f"road:{first.name}", first.road, first.edge_soft, min(1.0, first.edge_ragged))
+        for a, b, w in self.joins:
+            d = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9)
+            n = np.array([d[1], -d[0]]) * w / 2
+            cv.strip(join_mask, np.array([a - n, b - n]), np.array([a + n, b + n]))
+            for c in (a, b):
+                p = cv.px(c[None])[0]
+                cv2.circle(join_mask, (int(p[0]), int(p[1])), int(w / 2 / cv.geo.res * (1 << SHIFT)), 255, -1,
+                           cv2.LINE_AA, SHIFT)
         for lane in lanes:
             self._curb_barrier(cv, lane, layer)
         for line in self.paint:

@@ -69,13 +69,13 @@ class MapPathSource(Module):
         world = World(load_scenario(self.params.scenario))
         self.frame = world.frame
         self.core = MapPath(world.map_route, world.scenario.speed, s0=world.scenario.start.s)
-        self.state = self.input("dex/vehicle/state")
+        self.vehicle_state = self.input("dex/vehicle/state")
         self.out = self.output("dex/vehicle/breadcrumbs")
         self.seq = 0
         self.every(1.0 / self.params.rate_hz, self.step)
 
     async def step(self) -> None:
-        st: PhysicalState | None = self.state.get()
+        st: PhysicalState | None = self.vehicle_state.get()
         if st is None:
             return
         en = self.frame.to_en(st.latitude, st.longitude).reshape(2)

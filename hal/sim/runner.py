@@ -3,8 +3,8 @@ driven by breadcrumbs from the a priori map (or the true road), with the scenari
 on simulated time. The fast path for tests and for `dexlaunch sim run`.
 
 The breadcrumbs are made in the frame the car believes (the GPS fix); the controller steers
-with the same GPS, so in truth it follows the trail shifted by the GPS error. The controller
-core pursues in true coordinates, so the runner applies that shift when it hands the trail over.
+with the same GPS, so in truth it follows the trail shifted by the GPS error
+(hal.sim.vehicle_node.believed_frame, the same hook the live controller uses).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 from hal.sim.gps import ControllerGps, GpsModel
 from hal.sim.map_path import MapPath
 from hal.sim.vehicle_controller import ControllerCore, start_state
+from hal.sim.vehicle_node import believed_frame
 from hal.sim.world import World
 from hal.vehicle.protocol import WireBreadcrumbs
 from topics.messages import PhysicalState, TruePose
@@ -42,6 +43,7 @@ def run_lockstep(world: World, follow: str = "map", duration: float | None = Non
     gps = ControllerGps(GpsModel(sc.gps, sc.seeds.gps), lambda: np.array([core_ref[0].state.x, core_ref[0].state.y]))
     core = ControllerCore(world.frame, start_state(world.frame, float(lat[0]), float(lon[0]), h, sc.speed), gps)  # type: ignore[arg-type]
     core_ref.append(core)
+    believed_frame(core, gps)
     path = MapPath(world.map_route if follow == "map" else world.route, sc.speed, s0=sc.start.s)
     out = RunResult()
     steps = int(round((duration or sc.duration) * CRUMB_HZ))
@@ -50,7 +52,6 @@ def run_lockstep(world: World, follow: str = "map", duration: float | None = Non
         stamp = T0_NS + int(round(t * 1e9))
         state = core.physical_state(stamp)
         believed = world.frame.to_en(state.latitude, state.longitude).reshape(2)
-        true_en = np.array([core.state.x, core.state.y])
         out.poses.append(_true_pose(world, core, stamp))
         out.states.append(PhysicalState(stamp=stamp, source="sim_vehicle", latitude=state.latitude,
                                         longitude=state.longitude, heading=state.heading, speed=state.speed,
@@ -58,8 +59,7 @@ def run_lockstep(world: World, follow: str = "map", duration: float | None = Non
         if k == steps:
             break
         pts, speed, width = path.crumbs(believed)
-        pts_true = pts - (believed - true_en)
-        la, lo = world.frame.to_latlon(pts_true[:, 0], pts_true[:, 1])
+        la, lo = world.frame.to_latlon(pts[:, 0], pts[:, 1])
         core.on_breadcrumbs(WireBreadcrumbs(stamp=stamp, latitude=la, longitude=lo, speed_limit=speed,
                                             lane_width=width, path_id=k), t)
         core.advance(t + 1.0 / CRUMB_HZ)
