@@ -14,6 +14,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import Any
 
 from logs.keys import Act, Action
 from logs.reader import LogReader, Record, merged
@@ -32,10 +33,14 @@ class PlayOptions:
 
 
 class Player:
-    def __init__(self, readers: list[LogReader], send: Callable[[Record], None],
-                 keep: Callable[[str], bool] | None, options: PlayOptions) -> None:
+    def __init__(self, readers: list[LogReader], send: Callable[[Any], None],
+                 keep: Callable[[str], bool] | None, options: PlayOptions,
+                 prepare: Callable[[Record], Any] = lambda rec: rec) -> None:
+        """`prepare(rec)` runs before the message is due (splitting a frame takes a while),
+        `send(prepared)` when it is due."""
         self.readers = readers
         self.send = send
+        self.prepare = prepare
         self.keep = keep
         self.opts = options
         self.t0 = min(r.start_time for r in readers)
@@ -52,6 +57,7 @@ class Player:
         self._anchor_wall = time.monotonic()
         self._it: Iterator[Record] = iter(())
         self._next: Record | None = None
+        self._ready: tuple[Record, Any] | None = None  # the next message, prepared
 
     # ---- time ---------------------------------------------------------------------------------
     def position(self) -> int:
@@ -107,7 +113,9 @@ class Player:
         return True
 
     def _emit(self, rec: Record) -> None:
-        self.send(rec)
+        ready = self._ready
+        self.send(ready[1] if ready is not None and ready[0] is rec else self.prepare(rec))
+        self._ready = None
         self.sent += 1
 
     # ---- loop ---------------------------------------------------------------------------------
@@ -146,6 +154,8 @@ class Player:
                         break
                     continue
                 break
+            if self._ready is None or self._ready[0] is not rec:
+                self._ready = (rec, self.prepare(rec))
             if self.paused:
                 due = None
             else:

@@ -25,13 +25,19 @@ class BusSender:
         self.session = session
         self._pubs: dict[str, zenoh.Publisher] = {}
 
-    def __call__(self, rec: Record) -> None:
+    def prepare(self, rec: Record) -> tuple[zenoh.Publisher, bytes, bytes | None]:
+        """The publisher and the bytes to put, made before the message is due."""
         pub = self._pubs.get(rec.topic)
         if pub is None:
             pub = self.session.declare_publisher(
                 rec.topic, congestion_control=zenoh.CongestionControl.BLOCK)
             self._pubs[rec.topic] = pub
         payload, attachment = split(rec.data)
+        return pub, payload, attachment
+
+    @staticmethod
+    def send(prepared: tuple[zenoh.Publisher, bytes, bytes | None]) -> None:
+        pub, payload, attachment = prepared
         if attachment is None:
             pub.put(payload)
         else:

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
                        paused=args.paused)
     bus = bus_from_args(args)
     sender = BusSender(bus.session)
-    player = Player(readers, sender, keep, opts)
+    player = Player(readers, sender.send, keep, opts, prepare=sender.prepare)
     clock = (ClockThread(bus.session, lambda: (player.position(), player.rate, player.paused))
              if args.clock else None)
     stop = threading.Event()
