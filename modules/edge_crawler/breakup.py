@@ -9,24 +9,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from modules.edge_crawler.localfit import poly_fit_t
+
 
 def fit_mse(pts: np.ndarray) -> float:
     """mse (px^2) of a 2nd-order fit along the curve's longer image axis."""
     p = pts.astype(float)
     span = p.max(axis=0) - p.min(axis=0)
     t, v = (p[:, 1], p[:, 0]) if span[1] >= span[0] else (p[:, 0], p[:, 1])
-    t = t - t.mean()
-    half = float(np.abs(t).max())
+    half = 0.5 * float(span.max())
     if half < 1.0:
         return 0.0 if np.ptp(v) < 1 else float("inf")
-    t = t / half
-    design = np.stack([t * t, t, np.ones_like(t)])
-    gram = design @ design.T
-    if abs(np.linalg.det(gram)) < 1e-9:
+    got = poly_fit_t((t - t.mean()) / half, v, 2)
+    if got is None:
         return float(np.var(v))
-    coef = np.linalg.solve(gram, design @ v)
-    res = v - coef @ design
-    return float(res @ res) / len(v)
+    return got[1] / len(v)
 
 
 def chord_distance(pts: np.ndarray) -> np.ndarray:

@@ -1,7 +1,8 @@
-"""A lean least-squares fit x = a*y^2 + b*y + c for the Edge Crawler's many short curves (A2).
+"""Lean least-squares polynomial fits for the Edge Crawler's many short curves (A2).
 
-Same result as lanegeom.polyfit_xy (centred, scaled normal equations) without its general
-checks, because the crawler fits a few hundred curves per frame and the overhead dominates.
+Same result as lanegeom.polyfit_xy (centred, scaled normal equations) but solved from the
+moments with a 3x3 Cramer's rule in plain floats: the crawler fits a few hundred curves per
+frame, where numpy's per-call overhead, not arithmetic, is the cost.
 """
 
 from __future__ import annotations
@@ -9,22 +10,53 @@ from __future__ import annotations
 import numpy as np
 
 
+def _solve(m: list[list[float]], r: list[float]) -> list[float] | None:
+    """Solve a small symmetric system (2x2 or 3x3) by Cramer's rule; None when singular."""
+    if len(r) == 2:
+        det = m[0][0] * m[1][1] - m[0][1] * m[1][0]
+        if abs(det) < 1e-9:
+            return None
+        return [(r[0] * m[1][1] - m[0][1] * r[1]) / det, (m[0][0] * r[1] - r[0] * m[1][0]) / det]
+    (a, b, c), (d, e, f), (g, h, i) = m
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if abs(det) < 1e-9:
+        return None
+    x = (r[0] * (e * i - f * h) - b * (r[1] * i - f * r[2]) + c * (r[1] * h - e * r[2])) / det
+    y = (a * (r[1] * i - f * r[2]) - r[0] * (d * i - f * g) + c * (d * r[2] - r[1] * g)) / det
+    z = (a * (e * r[2] - r[1] * h) - b * (d * r[2] - r[1] * g) + r[0] * (d * h - e * g)) / det
+    return [x, y, z]
+
+
+def poly_fit_t(t: np.ndarray, v: np.ndarray, order: int) -> tuple[list[float], float] | None:
+    """Fit v = p0*t^2 + p1*t + p2 (order 2) or p1*t + p2 (order 1, p0 = 0) for t in about
+    [-1, 1]; returns ([p0, p1, p2], sum of squared residuals) or None when degenerate."""
+    powers = np.vander(t, 5)  # t^4 .. 1
+    s4, s3, s2, s1, s0 = powers.sum(axis=0).tolist()
+    r2, r1, r0 = (v @ powers[:, 2:]).tolist()  # sums of v t^2, v t, v
+    vv = float(v @ v)
+    if order == 2:
+        sol = _solve([[s4, s3, s2], [s3, s2, s1], [s2, s1, s0]], [r2, r1, r0])
+        if sol is None:
+            return None
+        sse = vv - (sol[0] * r2 + sol[1] * r1 + sol[2] * r0)
+        return sol, max(sse, 0.0)
+    sol = _solve([[s2, s1], [s1, s0]], [r1, r0])
+    if sol is None:
+        return None
+    return [0.0, *sol], max(vv - (sol[0] * r1 + sol[1] * r0), 0.0)
+
+
 def fit_x_of_y(x: np.ndarray, y: np.ndarray, order: int) -> tuple[np.ndarray, float] | None:
-    """([a, b, c], mse in m^2) or None when y does not spread enough for the order."""
-    mid = 0.5 * (y.max() + y.min())
-    half = 0.5 * (y.max() - y.min())
+    """([a, b, c] of x = a*y^2 + b*y + c, mse in m^2), or None when y does not spread enough."""
+    lo, hi = float(y.min()), float(y.max())
+    mid, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
     if half < 0.05:
         return None
-    t = (y - mid) / half
-    cols = [t * t, t, np.ones_like(t)] if order == 2 else [t, np.ones_like(t)]
-    design = np.stack(cols)
-    gram = design @ design.T
-    if abs(np.linalg.det(gram)) < 1e-9:
+    got = poly_fit_t((y - mid) / half, x, order)
+    if got is None:
         return None
-    sol = np.linalg.solve(gram, design @ x)
-    res = x - sol @ design
-    big_a, big_b, big_c = (sol if order == 2 else np.r_[0.0, sol])
+    (big_a, big_b, big_c), sse = got
     a = big_a / half**2
     b = big_b / half - 2.0 * big_a * mid / half**2
     c = big_c - big_b * mid / half + big_a * mid**2 / half**2
-    return np.array([a, b, c]), float(res @ res) / len(x)
+    return np.array([a, b, c]), sse / len(x)

@@ -96,3 +96,18 @@ def test_confidence_weights_and_nearness_penalty() -> None:
     assert max(f.strength for f in harsh) < max(f.strength for f in base)
     zero = EdgeCrawler(EdgeCrawlerParams(w_strength=0, w_length=0)).detect(img, CAL).fits
     assert all(f.strength == 0.0 for f in zero)
+
+
+def test_lean_fit_matches_lanegeom_polyfit() -> None:
+    from modules.edge_crawler.localfit import fit_x_of_y
+    from modules.lanegeom import polyfit_xy
+
+    rng = np.random.default_rng(0)
+    y = rng.uniform(5, 30, 50)
+    x = 0.01 * y * y - 0.2 * y + 1 + rng.normal(0, 0.1, 50)
+    for order in (1, 2):
+        coeffs, mse = fit_x_of_y(x, y, order)
+        ref = polyfit_xy(x, y, order)
+        assert np.allclose(coeffs, ref, atol=1e-9)
+        assert abs(mse - np.mean((x - np.polyval(ref, y)) ** 2)) < 1e-9
+    assert fit_x_of_y(x, np.full_like(y, 7.0), 2) is None  # no spread in y: across the road
