@@ -32,6 +32,7 @@ class TextureParams(BaseModel):
     window: int = Field(7, ge=3, description="px: local-variance window")
     k_sigma: float = Field(2.0, ge=0, description="road if texture <= seed mean + k_sigma * seed std + margin")
     margin: float = Field(0.3, ge=0, description="log-variance margin over the seed statistics")
+    row_band: int = Field(0, ge=0, description="rows each side pooled for per-row road statistics (0 = one threshold)")
     clean: int = Field(5, ge=0, description="px: morphological open/close of the road mask")
     seed_near: float = Field(5.0, gt=0, description="m: the road seed patch starts this far ahead")
     seed_far: float = Field(25.0, gt=0, description="m: and ends here (far road is rougher in the image)")
@@ -69,7 +70,7 @@ def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy:
         ij = ij[np.all(np.isfinite(ij), axis=1)].astype(int)
         ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
         seed[ij[:, 1], ij[:, 0]] = True
-    mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean)
+    mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean, p.row_band)
     return mask, view
 
 
