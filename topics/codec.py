@@ -14,6 +14,7 @@ with the small header beside them as the sample's attachment.
 
 from __future__ import annotations
 
+import math
 from enum import Enum
 from typing import Any, TypeVar
 
@@ -38,45 +39,50 @@ class DecodeError(ValueError):
         self.reason = reason
 
 
-def _plain(value: Any, oob: list[memoryview] | None, offset: list[int]) -> Any:
-    if isinstance(value, BaseModel):
-        return {k: _plain(v, oob, offset) for k, v in value.__dict__.items()}
-    if isinstance(value, np.ndarray):
-        arr = np.ascontiguousarray(value)
-        head = {ND: arr.dtype.str, "shape": list(arr.shape)}
-        buf = memoryview(arr).cast("B") if arr.size else b""
-        if oob is not None and arr.nbytes >= OOB_MIN_BYTES:
-            head["oob"] = offset[0]
-            oob.append(buf)  # type: ignore[arg-type]
-            offset[0] += arr.nbytes
-        else:
-            head["data"] = buf
-        return head
-    if isinstance(value, Enum):
-        return value.value
-    if isinstance(value, (list, tuple)):
-        return [_plain(v, oob, offset) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v, oob, offset) for k, v in value.items()}
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
+def _packer_default(oob: list[memoryview] | None):
+    """msgpack's hook for what it cannot pack itself; it walks the rest in C."""
+    offset = [0]
+
+    def default(value: Any) -> Any:
+        if isinstance(value, BaseModel):
+            return value.__dict__
+        if isinstance(value, np.ndarray):
+            arr = value if value.flags.c_contiguous else np.ascontiguousarray(value)
+            head: dict[str, Any] = {ND: arr.dtype.str, "shape": list(arr.shape)}
+            buf = memoryview(arr).cast("B") if arr.size else b""
+            if oob is not None and arr.nbytes >= OOB_MIN_BYTES:
+                head["oob"] = offset[0]
+                oob.append(buf)  # type: ignore[arg-type]
+                offset[0] += arr.nbytes
+            else:
+                head["data"] = buf
+            return head
+        if isinstance(value, Enum):
+            return value.value
+        if isinstance(value, np.generic):
+            return value.item()
+        if isinstance(value, (set, frozenset)):
+            return sorted(value)
+        raise TypeError(f"cannot encode {type(value).__name__}")
+
+    return default
 
 
-def _envelope(msg: Message, body: Any) -> bytes:
+def _envelope(msg: Message, oob: list[memoryview] | None) -> bytes:
     major, minor = msg.VERSION
-    return msgpack.packb([msg.SCHEMA, major, minor, body], use_bin_type=True)
+    return msgpack.packb([msg.SCHEMA, major, minor, msg], default=_packer_default(oob),
+                         use_bin_type=True)
 
 
 def encode(msg: Message) -> bytes:
     """One self-contained payload."""
-    return _envelope(msg, _plain(msg, None, [0]))
+    return _envelope(msg, None)
 
 
 def encode_split(msg: Message) -> tuple[bytes, list[memoryview]]:
     """A small header and the out-of-band array buffers (concatenate them in order)."""
     oob: list[memoryview] = []
-    header = _envelope(msg, _plain(msg, oob, [0]))
+    header = _envelope(msg, oob)
     return header, oob
 
 
@@ -85,15 +91,17 @@ def _arrays(oob: memoryview | bytes | None):
         if ND not in obj:
             return obj
         try:
-            dtype = np.dtype(obj[ND])
-            shape = tuple(int(s) for s in obj["shape"])
-            count = int(np.prod(shape)) if shape else 1
+            shape = obj["shape"]
+            count = math.prod(shape)
             if "oob" in obj:
                 if oob is None:
                     raise DecodeError("array refers to an out-of-band buffer that is missing")
-                start = int(obj["oob"])
-                return np.frombuffer(oob, dtype=dtype, count=count, offset=start).reshape(shape)
-            return np.frombuffer(obj["data"], dtype=dtype, count=count).reshape(shape)
+                arr = np.frombuffer(oob, dtype=obj[ND], count=count, offset=obj["oob"])
+            else:
+                arr = np.frombuffer(obj["data"], dtype=obj[ND])
+                if arr.size != count:
+                    raise ValueError(f"{arr.size} items for shape {shape}")
+            return arr if len(shape) == 1 else arr.reshape(shape)
         except DecodeError:
             raise
         except (TypeError, ValueError, KeyError) as exc:

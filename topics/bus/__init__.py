@@ -41,9 +41,7 @@ class Bus:
         return model or registry.lookup(key).model
 
     def publisher(self, key: str, model: type[Message] | None = None) -> Publisher:
-        latest_only = _spec_flag(key, "latest_only")
-        pub = Publisher(self.session, key, self.model_of(key, model), use_shm=self.config.shm,
-                        drop_when_congested=latest_only)
+        pub = Publisher(self.session, key, self.model_of(key, model))
         self._owned.append(pub)
         return pub
 

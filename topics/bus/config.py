@@ -23,7 +23,7 @@ class BusConfig:
     connect: list[str] = field(default_factory=list)
     multicast: bool = False
     gossip: bool = True
-    shm: bool = True  # explicit shared memory for big payloads on one host
+    shm: bool = True  # Zenoh's shared-memory transport between peers on one host
     lease_ms: int = 1000  # a frozen peer is seen gone after about one lease
 
     def to_json(self) -> str:

@@ -13,16 +13,15 @@ from topics.messages import Message
 
 class Publisher:
     def __init__(
-        self, session: zenoh.Session, key: str, model: type[Message], *, use_shm: bool = True,
-        drop_when_congested: bool = False,
+        self, session: zenoh.Session, key: str, model: type[Message]
     ) -> None:
         self.key = key
         self.model = model
-        # Small messages are never dropped silently: block on congestion (notes/zenoh.md: zenoh
-        # lost nothing with blocking congestion control). Frames may choose to drop instead.
-        cc = zenoh.CongestionControl.DROP if drop_when_congested else zenoh.CongestionControl.BLOCK
-        self._pub = session.declare_publisher(key, congestion_control=cc)
-        self._enc = Encoder(use_shm)
+        # Never drop silently: block on congestion (notes/zenoh.md: zenoh lost nothing with
+        # blocking congestion control). Slow readers cannot stall us, because our subscriber
+        # callbacks never block: they drop the oldest and count it (topics/bus/subscriber.py).
+        self._pub = session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
+        self._enc = Encoder()
         self.count = 0
         self._rate_t0 = time.monotonic()
         self._rate_n = 0

@@ -1,8 +1,14 @@
 """Turning a Zenoh sample into a message, and a message into a Zenoh put.
 
-Big arrays (camera frames) go out of band: the pixels are the payload, in Zenoh shared memory
-when it is on, and the small msgpack header rides as the sample's attachment
-(notes/zenoh.md "Shared memory": explicit SHM had 0.58x the latency of the implicit path).
+Big arrays (camera frames) go out of band: the pixels are the payload and the small msgpack
+header rides as the sample's attachment, so a reader validates the header, not the pixels
+(notes/zenoh.md "Codec costs"). Between peers on one host Zenoh carries such payloads through
+its shared memory transport by itself (`transport/shared_memory`, on by default).
+
+We measured explicit SHM buffers (`zenoh.shm.ShmProvider`) too, and they were slower here:
+`ZShmMut` takes only bytes/bytearray, not a memoryview, so the frame is copied twice on the
+way in; the implicit path copies it once (bench/transport.py, docs/bus.md).
+
 A sample with no attachment is a plain self-contained payload.
 """
 
@@ -16,34 +22,11 @@ import zenoh
 from topics import codec
 from topics.messages import Message
 
-try:  # the SHM API is marked unstable in zenoh-python: degrade to plain bytes without it
-    from zenoh import shm as _shm
-except ImportError:  # pragma: no cover - depends on the zenoh build
-    _shm = None
-
-
-class ShmPool:
-    """One SHM provider per process, created on first use."""
-
-    _provider: Any = None
-    _lock = threading.Lock()
-    SIZE = 64 * 1024 * 1024  # room for ~70 VGA BGR frames in flight
-
-    @classmethod
-    def provider(cls) -> Any:
-        if _shm is None:
-            return None
-        with cls._lock:
-            if cls._provider is None:
-                cls._provider = _shm.ShmProvider.default_backend(cls.SIZE)
-            return cls._provider
-
 
 class Encoder:
-    """Encodes messages of one publisher; holds a scratch buffer so big puts copy once."""
+    """Encodes messages of one publisher; keeps a scratch buffer so big puts copy once."""
 
-    def __init__(self, use_shm: bool) -> None:
-        self.use_shm = use_shm and _shm is not None
+    def __init__(self) -> None:
         self._scratch = bytearray()
         self._lock = threading.Lock()
 
@@ -62,15 +45,7 @@ class Encoder:
             for b in oob:
                 view[pos : pos + len(b)] = b
                 pos += len(b)
-            payload: Any = self._scratch
-            if self.use_shm:
-                provider = ShmPool.provider()
-                buf = provider.alloc(total, _shm.BlockOn(_shm.GarbageCollect()))
-                buf[0:total] = self._scratch
-                payload = buf
-            else:
-                payload = bytes(self._scratch)
-            target.put(payload, attachment=header)
+            target.put(self._scratch, attachment=header)
 
 
 def decode_sample(model: type[Message], sample: zenoh.Sample) -> Message:
