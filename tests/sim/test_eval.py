@@ -26,7 +26,7 @@ def _poses(world, offsets: np.ndarray, dt: float = 0.1) -> list[TruePose]:
     x0 = float(lane.points[:, 0].mean())
     out = []
     for k, off in enumerate(offsets):
-        north = -80.0 + 2.0 * k * dt * 5
+        north = -50.0 + k * dt * 10.0
         lat, lon = world.to_latlon(np.array([[x0 + off, north]]))
         out.append(TruePose(stamp=10**9 + int(k * dt * 1e9), x=x0 + off, y=north, heading=0.0,
                             latitude=float(lat[0]), longitude=float(lon[0])))

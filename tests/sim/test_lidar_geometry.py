@@ -16,7 +16,7 @@ from tests.sim.worlds import straight_world
 
 
 def _sim(tmp: Path, preset: str) -> tuple[LidarSim, tuple[float, float, float], float]:
-    world = straight_world(tmp, preset, start={"s": 50.0, "lateral": -1.8})  # on the crown line
+    world = straight_world(tmp, preset, start={"s": 40.0, "lateral": -1.8})  # on the crown line
     ground = GroundBuilder(world, textured=False).build()
     sim = LidarSim(world, ground, lidar_calibration(world.scenario), seed=1)
     pose = world.start_pose()

@@ -17,7 +17,7 @@ from tests.sim.worlds import straight_world
 
 
 def test_driver_reads_sim_scans_over_a_pty(tmp_path: Path) -> None:
-    world = straight_world(tmp_path, "nqe", start={"s": 50.0})
+    world = straight_world(tmp_path, "nqe", start={"s": 40.0})
     sim = LidarSim(world, GroundBuilder(world).build(), lidar_calibration(world.scenario), seed=2)
     pose = world.start_pose()
     clean, _, kind = sim.scan_clean(*pose)

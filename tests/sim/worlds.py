@@ -12,7 +12,7 @@ LAT0, LON0 = 41.0, -81.6
 M_PER_DEG_LAT = 111_000.0
 
 
-def straight_rndf(path: Path, length_m: float = 200.0, lane_offset_m: float = 1.8, points: int = 6) -> Path:
+def straight_rndf(path: Path, length_m: float = 120.0, lane_offset_m: float = 1.8, points: int = 6) -> Path:
     """Segment 1: lane 1.1 northbound at east=+offset, lane 1.2 southbound at east=-offset."""
     m_per_deg_lon = M_PER_DEG_LAT * math.cos(math.radians(LAT0))
     d_lon = lane_offset_m / m_per_deg_lon
@@ -37,7 +37,7 @@ def straight_world(tmp: Path, preset: str, **extra: object) -> World:
     rndf = straight_rndf(tmp / "straight.rndf")
     data: dict[str, object] = {"name": f"straight_{preset}", "rndf": str(rndf), "preset": preset,
                                "route": {"lanes": ["1.1"]}, "lane_width": 3.6,
-                               "ground": {"resolution": 0.04, "margin": 12.0}}
+                               "ground": {"resolution": 0.04, "margin": 10.0}}
     data.update(extra)
     sc: Scenario = scenario_from_dict(data, tmp)
     return World(sc)
