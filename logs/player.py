@@ -20,7 +20,9 @@ from logs.keys import Act, Action
 from logs.reader import LogReader, Record, merged
 
 RATES = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
-_SPIN_S = 0.002  # the last ~2 ms before a message are waited by polling: sleep() overshoots
+#: The last 0.5 ms before a message are waited by a busy loop: a timed wait (or a yield) can
+#: wake a scheduler time slice late on a loaded machine. It costs at most 0.5 ms per message.
+_SPIN_S = 0.0005
 
 
 @dataclass
@@ -127,11 +129,9 @@ class Player:
             if left <= 0:
                 return None
             if left <= _SPIN_S:
-                time.sleep(0)
-                try:
-                    return self.commands.get_nowait()
-                except queue.Empty:
-                    continue
+                while time.monotonic() < until_wall:  # type: ignore[operator]
+                    pass
+                return None
             try:
                 return self.commands.get(timeout=min(left - _SPIN_S, 0.05))
             except queue.Empty:
