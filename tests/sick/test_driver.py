@@ -63,8 +63,11 @@ def test_power_up_38400_then_500000_stream_and_stop(tmp_path: Path) -> None:
         want, refl = scene(ev.scan.scan_index)
         np.testing.assert_allclose(ev.scan.ranges_m, want, atol=0.0051)
         assert (ev.scan.reflectivity == refl).all()
-    stamps = np.diff([ev.stamp_ns for ev in scans]) / 1e9
-    assert abs(np.median(stamps) - 0.01332) < 0.002
+    # over the whole run the stamps advance one scan period per scan index (single stamps
+    # jitter with the host's read timing)
+    steps = np.diff([ev.scan.scan_index for ev in scans]) % 256
+    span_s = (scans[-1].stamp_ns - scans[0].stamp_ns) / 1e9
+    assert abs(span_s / steps.sum() - 0.01332) < 0.0015
     assert all(ev.stamp_ns < ev.received_ns for ev in scans)
 
 
@@ -100,15 +103,27 @@ def test_faults_lose_only_the_damaged_scans(tmp_path: Path) -> None:
         th.start()
         _wait(lambda: emu.stats.crc_faults >= 1 and emu.stats.truncate_faults >= 1
               and emu.stats.garbage_faults >= 3, 20, "at least one fault of each kind")
+        time.sleep(0.3)  # faults are counted when a scan is queued: let the last one arrive
         stop.set()
         th.join(10)
     assert not errors and not th.is_alive()
-    damaged = emu.stats.crc_faults + emu.stats.truncate_faults
     p = drv.stats.parser
     assert p["crc_errors"] >= 1 and p["truncated"] >= 1 and p["garbage_bytes"] >= 1
-    # every intact scan arrives; the last one may be cut by the final 20h 25h
-    assert emu.stats.scans_sent - damaged - 1 <= len(got) <= emu.stats.scans_sent - damaged
-    assert drv.stats.scans_lost in (damaged, damaged + 1)
+    # The driver's scans are exactly the intact ones the emulator sent, in order, from its
+    # first to its last (a busy host may still have had a backlog to read when stopped).
+    stream = list(emu.stats.stream)
+    received = [ev.scan.scan_index for ev in got]
+    assert len(received) >= 50
+    start = next(i for i, (idx, bad) in enumerate(stream) if idx == received[0] and not bad)
+    end = start
+    for _ in range(len(received) - 1):
+        end += 1
+        while stream[end][1]:
+            end += 1
+    window = stream[start:end + 1]
+    assert [idx for idx, bad in window if not bad] == received
+    damaged_in_window = sum(bad for _idx, bad in window)
+    assert damaged_in_window >= 1 and drv.stats.scans_lost == damaged_in_window
     assert drv.stats.disconnects == 0
 
 

@@ -30,6 +30,8 @@ from hal.sick.parser import BadFrame, StreamParser
 from hal.sick.telegram import Telegram
 from hal.sick.timing import HOST_GAP_MAX_S, SCAN_PERIOD_S, byte_time, scan_stride
 
+HOST_BUFFER = 64 * 1024
+
 
 @dataclass
 class EmulatorStats:
@@ -43,6 +45,8 @@ class EmulatorStats:
     truncate_faults: int = 0
     garbage_faults: int = 0
     drop_faults: int = 0
+    # (scan index, damaged?) of the most recent scans put on the line (dropped ones too)
+    stream: deque[tuple[int, bool]] = field(default_factory=lambda: deque(maxlen=10000))
     # (scan index, monotonic ns when its last byte was written), if record_last_bytes
     last_bytes: list[tuple[int, int]] = field(default_factory=list)
 
@@ -72,6 +76,7 @@ class Emulator:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._lock = threading.Lock()  # guards device state read by tests
+        self._held = bytearray()  # written but not yet taken by the pty
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> Emulator:
@@ -114,6 +119,7 @@ class Emulator:
         next_scan = time.monotonic() + SCAN_PERIOD_S
         scan_index = 0
         last_sent_scan = -(10**9)
+        stream_free_at = 0.0  # ideal end of the last scan put on the line
         stream_on = False
         while not self._stop.is_set():
             now = time.monotonic()
@@ -156,6 +162,7 @@ class Emulator:
                             self.stats.aborted += 1
                             cur = None
                             line_free_at = now
+                        stream_free_at = now
                         queue.clear()
                         if reaction.stream is False:
                             stream_on = False
@@ -169,14 +176,19 @@ class Emulator:
                 tick = next_scan
                 next_scan += SCAN_PERIOD_S
                 stride = scan_stride(dev.baud)
-                # busy by the ideal schedule, so a late loop does not lose a scan
-                busy = cur is not None and (
-                    cur_start + len(cur.data) * byte_time(dev.baud) > tick)
-                if (stream_on and dev.streaming and not busy and not queue
+                # Busy by the ideal schedule of the stream, so a late loop (a busy host)
+                # does not lose a scan the real device would have sent.
+                replying = (cur is not None and cur.scan is None) or any(
+                    o.scan is None for o in queue)
+                if (stream_on and dev.streaming and not replying and stream_free_at <= tick
                         and scan_index - last_sent_scan >= stride):
                     last_sent_scan = scan_index
-                    queue.append(self._scan_out(tick, scan_index & 0xFF))
+                    out = self._scan_out(tick, scan_index & 0xFF)
+                    stream_free_at = tick + len(out.data) * byte_time(dev.baud)
+                    queue.append(out)
             # -- transmit
+            if self._held:
+                self._write(b"")
             if cur is None and queue and queue[0].not_before <= now:
                 cur = queue.popleft()
                 cur_start = max(cur.not_before, line_free_at)
@@ -213,17 +225,26 @@ class Emulator:
         s.truncate_faults += damage.truncated
         s.garbage_faults += damage.garbage > 0
         s.drop_faults += damage.dropped
+        s.stream.append((index, damage.dropped or damage.crc or damage.truncated))
         return _Out(tick, data, scan=index)
 
     def _write(self, chunk: bytes) -> None:
+        """Put bytes on the pty. What the pty cannot take yet waits in `_held`, up to
+        HOST_BUFFER bytes - a host's UART/USB adapter and driver buffers; beyond that the host
+        is overrun and the bytes are lost, as on a real line."""
         assert self.link is not None
-        view = memoryview(chunk)
-        while view:
+        if chunk:
+            room = HOST_BUFFER - len(self._held)
+            if len(chunk) > room:
+                self.stats.overrun_bytes += len(chunk) - max(room, 0)
+                chunk = chunk[:max(room, 0)]
+            self._held += chunk
+        while self._held:
             try:
-                n = os.write(self.link.master, view)
+                n = os.write(self.link.master, self._held)
             except BlockingIOError:
-                self.stats.overrun_bytes += len(view)  # the host is not reading: bytes lost
                 return
             except OSError:
+                self._held.clear()
                 return
-            view = view[n:]
+            del self._held[:n]
