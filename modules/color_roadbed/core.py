@@ -56,9 +56,49 @@ class ColorRoadbed:
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
         self.target: float | None = None
 
-    @staticmethod
-    def _contrast(row: np.ndarray, a: int, b: int) -> float:
-        return float(row[a:b].mean()) if b > a else float("-inf")
+    def _slide(self, vals: np.ndarray, rows: np.ndarray, wpx: np.ndarray, w: int, det: Detection,
+               view: ScaledView) -> tuple[np.ndarray, np.ndarray]:
+        """Every row's window slid at once; (left, right) edge endpoints (n, 2) working px.
+
+        Pixels beyond the image count as the row's mean, so a window may hang off one side (a
+        road wider than the view) while keeping `min_visible` of itself inside.
+        """
+        p = self.p
+        n = rows.size
+        sign = -1.0 if p.mode == "max" else 1.0  # minimise sign * sum
+        v = sign * vals
+        pad = int(wpx.max())
+        padded = np.concatenate([np.repeat(v.mean(axis=1, keepdims=True), pad, 1), v,
+                                 np.repeat(v.mean(axis=1, keepdims=True), pad, 1)], axis=1)
+        cs = np.concatenate([np.zeros((n, 1)), np.cumsum(padded, axis=1)], axis=1)
+        starts = np.arange(-pad, w)  # window start column, may be off the image
+        lo = starts[None, :] + pad
+        hi = lo + wpx[:, None]
+        ok = hi <= cs.shape[1] - 1
+        r_idx = np.arange(n)[:, None]
+        sums = np.where(ok, cs[r_idx, np.minimum(hi, cs.shape[1] - 1)] - cs[r_idx, lo], np.inf)
+        inside = np.minimum(starts[None, :] + wpx[:, None], w) - np.maximum(starts[None, :], 0)
+        sums[inside < p.min_visible * wpx[:, None]] = np.inf
+        best = np.argmin(sums, axis=1)
+        k = starts[best]
+        inner = sums[np.arange(n), best] / wpx
+        ends = np.column_stack([np.maximum(k, 0), rows, np.minimum(k + wpx, w) - 1, rows]).astype(float)
+        det.curves += list(view.to_full(ends.reshape(-1, 2)).reshape(-1, 2, 2))
+        # Mean of the `probe` pixels just outside each end (prefix sums of the unpadded rows).
+        cv = np.concatenate([np.zeros((n, 1)), np.cumsum(v, axis=1)], axis=1)
+        a_l, b_l = np.clip(k - p.probe, 0, w), np.clip(k, 0, w)
+        a_r, b_r = np.clip(k + wpx, 0, w), np.clip(k + wpx + p.probe, 0, w)
+        ii = np.arange(n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out_l = (cv[ii, b_l] - cv[ii, a_l]) / (b_l - a_l)
+            out_r = (cv[ii, b_r] - cv[ii, a_r]) / (b_r - a_r)
+        # A window end at or beyond the image border is no edge, nor is one where the pixels
+        # just outside score like those inside (road continuing past the window).
+        keep_l = (k > 0) & (out_l - inner >= p.min_contrast)
+        keep_r = (k + wpx < w) & (out_r - inner >= p.min_contrast)
+        left = np.column_stack([k - 0.5, rows])[keep_l]
+        right = np.column_stack([k + wpx - 0.5, rows])[keep_r]
+        return left.astype(float), right.astype(float)
 
     def road_width(self, ctx: RoadContext | None) -> float:
         if self.p.road_width > 0:
@@ -83,28 +123,8 @@ class ColorRoadbed:
         if p.mode == "target":
             self.target = self._train(vals, view, centre)
             vals = np.abs(vals - self.target)
-        left, right = [], []
-        sign = -1.0 if p.mode == "max" else 1.0  # minimise sign * sum
-        for j, width in zip(rows, wpx, strict=True):
-            # Pixels beyond the image count as the row's mean: a window may hang off one side
-            # (a road wider than the view), as long as it keeps `min_visible` of itself inside.
-            row = sign * vals[j]
-            pad = np.full(width, float(row.mean()))
-            cs = np.r_[0.0, np.cumsum(np.r_[pad, row, pad])]
-            sums = cs[width:] - cs[:-width]  # sums[m]: window starting at column m - width
-            starts = np.arange(sums.size) - width
-            inside = np.minimum(starts + width, w) - np.maximum(starts, 0)
-            sums[inside < p.min_visible * width] = np.inf
-            k = int(starts[int(np.argmin(sums))])
-            det.curves.append(view.to_full(np.array([[max(k, 0), j], [min(k + width, w) - 1, j]], float)))
-            # A window end at or beyond the image border is no edge, nor is one where the
-            # pixels just outside score like those inside (road continuing past the window).
-            inner = float(sums[int(np.argmin(sums))]) / width
-            if k > 0 and self._contrast(row, max(0, k - p.probe), k) - inner >= p.min_contrast:
-                left.append((k - 0.5, j))
-            if k + width < w and self._contrast(row, k + width, min(w, k + width + p.probe)) - inner >= p.min_contrast:
-                right.append((k + width - 0.5, j))
-        fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
+        left, right = self._slide(vals[rows], rows, wpx, w, det, view)
+        fit_sides(det, view, left, right, settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT_CURB, LinePosition.RIGHT_CURB), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)

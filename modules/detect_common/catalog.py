@@ -28,9 +28,9 @@ DETECTORS: dict[str, Entry] = {
     "edge_crawler": Entry("modules.edge_crawler.core", "EdgeCrawler", "EdgeCrawlerParams", "camera", FRONT, "7"),
     "rake_edge": Entry("modules.rake_edge.core", "RakeEdge", "RakeEdgeParams", "camera", ("front_center",), "6.1"),
     "color_roadbed": Entry("modules.color_roadbed.core", "ColorRoadbed", "ColorRoadbedParams", "camera",
-                           ("front_center",), "6.2"),
+                           ("front_left",), "6.2"),
     "texture_road": Entry("modules.texture_road.core", "TextureRoad", "TextureRoadParams", "camera",
-                          ("front_center",), "6.3"),
+                          ("front_left",), "6.3"),
     "side_camera": Entry("modules.side_camera.core", "SideCamera", "SideCameraParams", "camera", SIDES, "6.4"),
     "lidar_road": Entry("modules.lidar_road.core", "LidarRoad", "LidarRoadParams", "lidar", (), "6.5"),
 }

@@ -23,7 +23,7 @@ class RansacSettings(BaseModel):
     """The A4 knobs the detectors expose."""
 
     order: int = Field(2, ge=1, le=2, description="fit order (the thesis uses 2nd order)")
-    hypotheses: int = Field(150, ge=1, description="random hypotheses per fit")
+    hypotheses: int = Field(100, ge=1, description="random hypotheses per fit")
     cutoff_near: float = Field(0.15, gt=0, description="m, inlier distance at 5 m")
     cutoff_far: float = Field(0.45, gt=0, description="m, inlier distance at 40 m")
     distinct: float = Field(0.25, gt=0, description="m^2, A1 difference between returned fits")
@@ -62,7 +62,7 @@ def ransac_lines(
         return []
     seed_arr = None if not seeds else np.array([s.coeffs for s in seeds])
     # Ask for spares: candidates too curved or oblique to be a road line are dropped below.
-    found = ransac_fit(xy[:, 0], xy[:, 1], settings.params(top_k + 3), rng, seed_arr)
+    found = ransac_fit(xy[:, 0], xy[:, 1], settings.params(top_k + 2), rng, seed_arr)
     out = []
     for cand in found:
         if len(out) >= top_k:

@@ -56,6 +56,7 @@ class RakeEdge:
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, self.p.consistency_scale)
         self.last: list[Fit] = []
+        self._geometry: tuple[object, tuple[int, int], np.ndarray, np.ndarray] | None = None
 
     def scan_rows(self, view: ScaledView, height: int) -> np.ndarray:
         """Working-image rows whose centre-line ground distance spans near..far evenly."""
@@ -74,13 +75,13 @@ class RakeEdge:
             img = cv2.GaussianBlur(img, (p.blur | 1, p.blur | 1), 0)
         h, w = img.shape
         view = ScaledView.of(cal, cal.size, (w, h))
-        rows = self.scan_rows(view, h)
+        rows, px_per_m = self._rows_and_scale(view, cal, (w, h))
         det = Detection()
         if rows.size == 0:
             return det
-        det.curves = [view.to_full(np.array([[0, j], [w - 1, j]], dtype=float)) for j in rows]
+        ends = view.to_full(np.column_stack([np.tile([0.0, w - 1.0], rows.size), np.repeat(rows, 2)]))
+        det.curves = list(ends.reshape(-1, 2, 2))
         r, col, g = row_edges(img, rows, p.edge_threshold)
-        px_per_m = self._px_per_m(view, rows)
         centres = paint_pairs(r, col, g, p.paint_min * px_per_m, p.paint_max * px_per_m)
         edge_ij = np.column_stack([col, rows[r]]).astype(float)
         paint_ij = np.column_stack([centres[:, 1], rows[centres[:, 0].astype(int)]]) if len(centres) else np.zeros((0, 2))
@@ -107,17 +108,20 @@ class RakeEdge:
         self.last = fits
         return det
 
-    def _px_per_m(self, view: ScaledView, rows: np.ndarray) -> np.ndarray:
-        """Working pixels per lateral metre at each rake row (from the calibration)."""
-        out = np.empty(rows.size)
-        for k, j in enumerate(rows):
-            xy = view.to_ground(np.array([[view.cal.size[0] * view.sx / 2, j]]))[0]
-            if not np.all(np.isfinite(xy)):
-                out[k] = 1.0
-                continue
-            a, b = view.to_image(np.array([[xy[0] - 0.5, xy[1]], [xy[0] + 0.5, xy[1]]]))
-            out[k] = abs(b[0] - a[0])
-        return out
+    def _rows_and_scale(self, view: ScaledView, cal: CameraCalibration, size: tuple[int, int]):
+        """The rake rows and the working pixels per lateral metre on each, computed once per
+        calibration and image size (they depend on nothing else)."""
+        g = self._geometry
+        if g is not None and g[0] is cal and g[1] == size:
+            return g[2], g[3]
+        rows = self.scan_rows(view, size[1])
+        xy = view.to_ground(np.column_stack([np.full(rows.size, size[0] / 2.0), rows]))
+        left = view.to_image(xy - [0.5, 0.0])
+        right = view.to_image(xy + [0.5, 0.0])
+        px = np.abs(right[:, 0] - left[:, 0])
+        px = np.where(np.isfinite(px), px, 1.0)
+        self._geometry = (cal, size, rows, px)
+        return rows, px
 
 
 def _with_kind(fit: Fit, kind: LineKind) -> Fit:

@@ -100,16 +100,17 @@ class TextureRoad:
         misses = 0
         # Rows from the bottom up; each starts at the centreline's column on that row.
         jj = np.arange(h - 1, -1, -1)
-        ground = view.to_ground(np.column_stack([np.full(h, w / 2.0), jj]))
-        for j, (_, y) in zip(jj, ground, strict=True):
+        ys = view.to_ground(np.column_stack([np.full(h, w / 2.0), jj]))[:, 1]
+        ys_ok = np.nan_to_num(ys, nan=1e6)
+        cols = view.to_image(np.column_stack([centre[0] * ys_ok**2 + centre[1] * ys_ok + centre[2], ys_ok]))[:, 0]
+        for j, y, c0f in zip(jj, ys, cols, strict=True):
             if not np.isfinite(y) or y > p.far:
                 break
             if y < 0:
                 continue
-            c0 = view.to_image(np.array([[centre[0] * y * y + centre[1] * y + centre[2], y]]))[0, 0]
-            if not np.isfinite(c0) or not 0 <= c0 < w:
+            if not np.isfinite(c0f) or not 0 <= c0f < w:
                 break
-            c0 = int(c0)
+            c0 = int(c0f)
             row = mask[j]
             if not row[c0]:
                 misses += 1

@@ -30,6 +30,7 @@ from modules.lanegeom import Fit
 from modules.lidar_road.core import LidarRoad, motion_between
 from tests.conftest import REPO
 from topics.messages import LidarScan
+from topics.messages.lines import RoadContext
 
 SCENARIOS = REPO / "scenarios"
 # Where the thesis says each works, and where it is weak (6.1-6.5, 10).
@@ -112,7 +113,9 @@ class Score:
 
 def camera_eval(detector: str, scenario: str, frames: int) -> dict:
     world = World(load_scenario(SCENARIOS / f"{scenario}.yaml"))
-    cam = "side_right" if detector == "side_camera" else "front_center"
+    # The region detectors need the whole road in view: the widest front lens (4.5 mm).
+    cam = {"side_camera": "side_right", "color_roadbed": "front_left", "texture_road": "front_left"}.get(
+        detector, "front_center")
     renderer = CameraRenderer(cameras(world.scenario)[cam], load_ground(world), world.scenario.lighting, 7)
     cal = renderer.calibration
     core_cls, p_cls = DETECTORS[detector].load()
@@ -124,7 +127,9 @@ def camera_eval(detector: str, scenario: str, frames: int) -> dict:
     score = Score(*((0.0, 8.0) if detector == "side_camera" else (5.0, 20.0)))
     for k, pose in enumerate(poses[::step][:frames]):
         img, _ = renderer.render(pose.x, pose.y, pose.heading, k)
-        det = core.detect(img, cal, None)
+        # The Road Tracker's context carries the lane width (8.1); nothing else of it is used.
+        ctx = RoadContext(stamp=pose.stamp, lane_width=pose.lane_width, num_lanes=2)
+        det = core.detect(img, cal, ctx)
         score.add(det.fits, [to_local(t, pose.x, pose.y, pose.heading) for t in truth])
     return score.summary()
 
