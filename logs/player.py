@@ -53,6 +53,7 @@ class Player:
         self.paused = options.paused
         self.sent = 0
         self.finished = False
+        self.started = False  # log time stands at the start until run() begins
         self.commands: queue.SimpleQueue[Action] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._anchor_log = self.t0 + int(options.start_s * 1e9)
@@ -65,7 +66,7 @@ class Player:
     def position(self) -> int:
         """Current log time (ns); thread-safe."""
         with self._lock:
-            if self.paused or self.finished:
+            if self.paused or self.finished or not self.started:
                 return self._anchor_log
             t = self._anchor_log + int((time.monotonic() - self._anchor_wall) * self.rate * 1e9)
             return min(t, self.t_end)
@@ -142,6 +143,8 @@ class Player:
     def run(self, stop: threading.Event) -> None:
         """Play until the end (or for ever with loop), a quit action, or `stop`."""
         self._seek(self._anchor_log)
+        with self._lock:
+            self.started = True
         while not stop.is_set():
             rec = self._next
             if rec is None:

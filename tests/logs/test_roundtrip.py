@@ -37,6 +37,8 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     code, stdout, stderr = rec.finish(30)
     assert code == 0, stderr
     assert "0 dropped" in stdout
+    live = [ln for ln in stdout.splitlines() if "msg/s" in ln]  # one line a second, not a TTY
+    assert live and "MB/s" in live[-1] and "dropped" in live[-1]
 
     with LogReader(str(out)) as r:
         assert r.damage is None
