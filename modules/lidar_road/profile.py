@@ -10,15 +10,9 @@ import numpy as np
 
 
 def local_median(v: np.ndarray, half: int) -> np.ndarray:
-    """Running median of `v` over 2*half+1 beams (NaNs ignored; edges padded)."""
-    pad = np.pad(v, half, mode="edge")
-    win = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            return np.nanmedian(win, axis=1)
+    """Running median of `v` over 2*half+1 beams (edges padded; `v` has no NaNs)."""
+    pad = np.pad(np.asarray(v, dtype=float), half, mode="edge")
+    return np.median(np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1), axis=1)
 
 
 def normalised_range_edges(r: np.ndarray) -> np.ndarray:
@@ -30,16 +24,14 @@ def normalised_range_edges(r: np.ndarray) -> np.ndarray:
 
 
 def flat(z: np.ndarray, half: int, tol: float) -> np.ndarray:
-    """Beams whose neighbourhood's height spread (max - min) is under `tol` m: flat ground."""
-    pad = np.pad(z, half, mode="edge")
-    win = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            spread = np.nanmax(win, axis=1) - np.nanmin(win, axis=1)
-    return np.nan_to_num(spread, nan=np.inf) < tol
+    """Beams whose neighbourhood's height spread (max - min) is under `tol` m: flat ground.
+    A missing beam (NaN) makes its neighbourhood not flat."""
+    hi = np.pad(np.where(np.isnan(z), np.inf, z), half, mode="edge")
+    lo = np.pad(np.where(np.isnan(z), -np.inf, z), half, mode="edge")
+    w = 2 * half + 1
+    spread = (np.lib.stride_tricks.sliding_window_view(hi, w).max(axis=1)
+              - np.lib.stride_tricks.sliding_window_view(lo, w).min(axis=1))
+    return spread < tol
 
 
 def curb_steps(xyz: np.ndarray, half: int, min_h: float, max_h: float, flat_tol: float,
@@ -51,24 +43,29 @@ def curb_steps(xyz: np.ndarray, half: int, min_h: float, max_h: float, flat_tol:
     z = xyz[:, 2]
     n = z.size
     is_flat = flat(z, max(1, half // 2), flat_tol)
+    if n <= 2 * half:
+        return np.zeros(0, dtype=int)
+    # Vectorised pre-test of every beam; the few candidates are then walked in order.
+    idx = np.arange(half, n - half)
+    lo, hi = z[idx - half], z[idx + half]
+    step = hi - lo
+    win = np.lib.stride_tricks.sliding_window_view(z, 2 * half + 1)
+    with np.errstate(invalid="ignore"):
+        spread = win.max(axis=1) - win.min(axis=1)  # NaN where a beam is missing
+        edge = np.lib.stride_tricks.sliding_window_view(range_edges, 2 * half + 1).max(axis=1)
+        cand = (np.isfinite(step) & (np.abs(step) >= min_h) & (np.abs(step) <= max_h)
+                & ~(spread > max_h + flat_tol)  # something taller nearby: a barrier, a car
+                & (np.abs(np.minimum(lo, hi)) <= road_tol) & is_flat[idx - half] & is_flat[idx + half]
+                & (edge >= min_range_edge))
     out = []
-    i = half
-    while i < n - half:
-        lo, hi = z[i - half], z[i + half]
-        step = hi - lo
+    last = -10**9
+    for i in idx[cand]:
+        if i < last + 2 * half:
+            continue  # one detection per step
         seg = z[i - half: i + half + 1]
-        # Anything taller inside the step's neighbourhood (a barrier, a car) is no curb.
-        tall = np.isfinite(seg).all() and float(np.ptp(seg)) > max_h + flat_tol
-        if (np.isfinite(step) and min_h <= abs(step) <= max_h and not tall and abs(min(lo, hi)) <= road_tol and is_flat[i - half] and is_flat[i + half]
-                and range_edges[i - half: i + half + 1].max() >= min_range_edge):
-            # The road side is the lower one; take its beam nearest the step.
-            low_side = seg < min(lo, hi) + flat_tol
-            idx = np.flatnonzero(low_side)
-            j = i - half + (idx.max() if step > 0 else idx.min())
-            out.append(j)
-            i += 2 * half  # one detection per step
-        else:
-            i += 1
+        low = np.flatnonzero(seg < min(z[i - half], z[i + half]) + flat_tol)
+        out.append(i - half + (low.max() if z[i + half] > z[i - half] else low.min()))
+        last = i
     return np.array(out, dtype=int)
 
 
