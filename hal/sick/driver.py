@@ -111,7 +111,7 @@ class SickDriver:
         self.coding = RangeCoding(config.measuring_mode, config.unit)
         self._last_index: int | None = None
         self._last_scan_at = 0.0
-        self._backlog: list[Telegram] = []
+        self._backlog: list[tuple[Telegram, int]] = []  # scans met while awaiting a reply
 
     @property
     def connected(self) -> bool:
@@ -151,7 +151,8 @@ class SickDriver:
             deadline = start + ack_timeout
             nak = False
             while not nak and time.monotonic() < deadline:
-                for ev, _t in self._events(min(0.02, max(0.0, deadline - time.monotonic()))):
+                events = self._events(min(0.02, max(0.0, deadline - time.monotonic())))
+                for i, (ev, t) in enumerate(events):
                     if isinstance(ev, Handshake):
                         if ev.ack:
                             deadline = time.monotonic() + timeout
@@ -161,11 +162,14 @@ class SickDriver:
                             break
                     elif isinstance(ev, Telegram):
                         if ev.command == expect:
+                            # a stream may start right behind the reply, in the same read
+                            self._backlog += [(e, et) for e, et in events[i + 1:]
+                                              if isinstance(e, Telegram)]
                             return ev
                         if ev.command == rep.REJECTED:
                             raise Rejected(f"the LMS rejected request {frame[4]:02X}h (92h)")
                         if ev.command == rep.RANGE_REFLECTIVITY:
-                            self._backlog.append(ev)  # stream still running; keep it
+                            self._backlog.append((ev, t))  # stream still running
             if nak:
                 time.sleep(NAK_WAIT_S)
         raise NoResponse(f"no reply {expect:02X}h to request {frame[4]:02X}h on "
@@ -226,6 +230,7 @@ class SickDriver:
         if baud != cfg.baud:
             self._switch_baud(cfg.baud)
         first, last = cfg.reflectivity
+        self._backlog.clear()  # scans of a stream found running before we took over
         ok = rep.mode_switched(self._transact(
             cmd.stream_range_reflectivity(first, last, cfg.address), rep.MODE_SWITCHED,
             timeout=cfg.mode_timeout_s))
@@ -269,7 +274,7 @@ class SickDriver:
     def read(self, timeout: float = 0.05) -> list[ScanEvent]:
         """Scans that arrived within `timeout`; raises serial.SerialException if the port goes."""
         assert self.link is not None
-        telegrams = [(t, self.clock_ns()) for t in self._backlog]
+        telegrams = list(self._backlog)
         self._backlog.clear()
         telegrams += [(ev, t) for ev, t in self._events(timeout) if isinstance(ev, Telegram)]
         out: list[ScanEvent] = []

@@ -7,9 +7,11 @@ import time
 from hal.sick import commands as cmd
 from hal.sick import replies as rep
 from hal.sick.config import LmsConfig
+from hal.sick.emulator.device import LmsDevice
 from hal.sick.emulator.runner import Emulator
 from hal.sick.parser import Handshake
-from hal.sick.telegram import Telegram, request
+from hal.sick.ranges import RangeCoding
+from hal.sick.telegram import Telegram, decode, request
 from tests.sick.conftest import RawPort
 
 
@@ -83,3 +85,18 @@ def test_stream_is_paced_and_stops_on_request(emulator: Emulator, raw: RawPort) 
     stop = raw.exchange(cmd.on_request_mode(), until=rep.MODE_SWITCHED)
     assert rep.mode_switched(_tel(stop, rep.MODE_SWITCHED))
     assert not [e for e in raw.exchange(b"", wait_s=0.2) if isinstance(e, Telegram)]
+
+
+def test_one_scan_on_request_with_its_own_subrange(raw: RawPort) -> None:
+    events = raw.exchange(cmd.request_range_reflectivity(10, 20), until=rep.RANGE_REFLECTIVITY)
+    assert events[0] == Handshake(True)
+    scan = rep.range_reflectivity(_tel(events, rep.RANGE_REFLECTIVITY), RangeCoding())
+    assert (scan.first, scan.last) == (10, 20) and scan.scan_index is None
+    assert scan.reflectivity[9:20].any() and not scan.reflectivity[20:].any()
+    bad = raw.exchange(cmd.request_range_reflectivity(20, 10), until=rep.REJECTED)
+    assert _tel(bad, rep.REJECTED)
+
+
+def test_power_on_message() -> None:
+    tel = decode(LmsDevice().power_on_message(), is_reply=True)
+    assert tel.command == rep.POWER_ON and rep.text(tel, rep.POWER_ON).startswith("LMS291;S14")

@@ -56,6 +56,7 @@ class Reaction:
     sends: tuple[Send, ...] = ()
     new_baud: int | None = None
     stream: bool | None = None  # True: start streaming after the reply; False: stop now
+    single_scan: tuple[int, int] | None = None  # 44h: send one C4h with this sub-range
 
 
 @dataclass
@@ -100,6 +101,7 @@ class LmsDevice:
             cmd.SWITCH_MODE: self._switch_mode, cmd.REQUEST_STATUS: self._status,
             cmd.REQUEST_TYPE: self._type, cmd.REQUEST_CONFIG: self._config,
             cmd.CONFIGURE: self._configure, cmd.RESET: self._reset,
+            cmd.REQUEST_RANGE_REFLECTIVITY: self._one_scan,
         }.get(tel.command)
         reaction = handler(tel.data) if handler else None
         if reaction is None:
@@ -166,17 +168,29 @@ class LmsDevice:
         return Reaction((Send(self._reply(rep.CONFIGURED, b"\x01" + new.encode()),
                               self.timing.eeprom_write_s),))
 
+    def _one_scan(self, data: bytes) -> Reaction | None:
+        if len(data) != 4:
+            return None
+        first, last = struct.unpack("<HH", data)
+        if not 1 <= first <= last <= cmd.BEAMS:
+            return None
+        return Reaction(single_scan=(first, last))
+
+    def power_on_message(self) -> bytes:
+        """90h, sent once after power-on (7.3.2)."""
+        return self._reply(rep.POWER_ON, TYPE_STRING.encode("ascii"))
+
     def _reset(self, data: bytes) -> Reaction:
         self.operating_mode = cmd.MODE_ON_REQUEST
-        power_on = self._reply(rep.POWER_ON, TYPE_STRING.encode("ascii"))
+        power_on = self.power_on_message()
         return Reaction((Send(self._reply(rep.RESET_CONFIRMED), 0.01),
                          Send(power_on, self.timing.reset_s)),
                         new_baud=POWER_ON_BAUD, stream=False)
 
-    def scan_telegram(self, scan_index: int, ranges_m: np.ndarray,
-                      reflectivity: np.ndarray) -> bytes:
-        """One C4h telegram of the current stream (real-time indices if configured)."""
-        first, last = self.reflectivity_range
+    def scan_telegram(self, scan_index: int, ranges_m: np.ndarray, reflectivity: np.ndarray,
+                      sub_range: tuple[int, int] | None = None) -> bytes:
+        """One C4h telegram: of the stream, or of a 44h request with its own sub-range."""
+        first, last = sub_range or self.reflectivity_range
         indices = (scan_index, self.telegram_index) if self.config.realtime_indices else None
         self.telegram_index = (self.telegram_index + 1) & 0xFF
         data = rep.encode_range_reflectivity(ranges_m, reflectivity, self.config.coding,

@@ -121,6 +121,8 @@ class Emulator:
         last_sent_scan = -(10**9)
         stream_free_at = 0.0  # ideal end of the last scan put on the line
         stream_on = False
+        # the power-on message (7.3.2); a host that opens the port later flushes it
+        queue.append(_Out(time.monotonic() + dev.timing.ack_s, dev.power_on_message()))
         while not self._stop.is_set():
             now = time.monotonic()
             # -- receive
@@ -170,6 +172,12 @@ class Emulator:
                             last = i == len(reaction.sends) - 1
                             queue.append(_Out(now + send.delay_s, send.data,
                                               reaction if last else None))
+                        if reaction.single_scan:
+                            ranges, refl = self.source(scan_index & 0xFF)
+                            with self._lock:
+                                frame = dev.scan_telegram(scan_index & 0xFF, ranges, refl,
+                                                          reaction.single_scan)
+                            queue.append(_Out(now + dev.timing.reply_s, frame))
             # -- the mirror turns
             while now >= next_scan:
                 scan_index += 1
