@@ -2,7 +2,8 @@
 
 At start it builds the scenario's ground raster into the cache (so the camera and LIDAR
 processes only map it), then it follows the true pose (dex/truth/pose, ground truth only the
-simulator and evaluation read) and, when the scenario's duration has passed or the session
+simulator and evaluation read), publishes the true lane around the car on dex/truth/lanes
+(hal.sim.truth_lanes) and, when the scenario's duration has passed or the session
 stops, scores the drive (hal.sim.evaluate) and prints the scorecard; JSON and the Figure 28
 style PNG go to `out_dir`.
 """
@@ -38,11 +39,24 @@ class SimWorld(Module):
 
         self.world = World(load_scenario(self.params.scenario))
         await asyncio.to_thread(load_ground, self.world)
+        from hal.sim.truth_lanes import TrueLaneTracker
+
         self.poses: list[TruePose] = []
         self.scored = False
         self._t0 = time.monotonic()
-        self.on("dex/truth/pose", self.poses.append)
+        self.lanes = TrueLaneTracker(self.world)
+        self.lanes_out = self.output("dex/truth/lanes")
+        self._last_lanes = 0.0
+        self.on("dex/truth/pose", self._on_pose)
         self.every(1.0, self._check)
+
+    def _on_pose(self, pose: TruePose) -> None:
+        self.poses.append(pose)
+        now = time.monotonic()
+        if now - self._last_lanes >= 0.1:  # 10 Hz, the registry's rate for dex/truth/lanes
+            self._last_lanes = now
+            en = self.world.frame.to_en(pose.latitude, pose.longitude).reshape(2)
+            self.lanes_out.put(self.lanes.lanes(pose.stamp, float(en[0]), float(en[1]), pose.heading))
 
     async def _check(self) -> None:
         if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:

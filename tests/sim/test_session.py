@@ -55,3 +55,4 @@ recorders:
         topics = {ch.topic for ch in make_reader(f).get_summary().channels.values()}
     assert "dex/lidar/road/scan" in topics  # the SICK driver node published the sim scans
     assert "dex/vehicle/breadcrumbs" in topics and "dex/vehicle/state" in topics
+    assert "dex/truth/lanes" in topics
