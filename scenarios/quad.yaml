@@ -7,7 +7,7 @@ preset: quad
 route: {lanes: ["1.2", "1.2"]}
 duration: 60.0
 speed: 3.0
-pedestrians: 0
+pedestrians: 40
 seeds: {world: 41, gps: 42, sensors: 43}
 map_error: {offset: [0.8, 0.6], rotation_deg: -0.7, scale: 0.996, warp: {amplitude: 1.0, wavelength: 50}}
 gps:

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hal.sim.ground import GroundRaster
+from hal.sim.pedestrians import Pedestrian, draw_pedestrians
 from hal.sim.rig import CameraRig, pinhole
 from hal.sim.scenario import Lighting
 from modules.lanegeom import CameraCalibration
@@ -44,11 +45,13 @@ class CameraRenderer:
     seed: int
     auto_exposure: bool = True
     noise: bool = True
+    pedestrians: list[Pedestrian] = field(default_factory=list)
     calibration: CameraCalibration = field(init=False)
     _gain: float | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
         cam = pinhole(self.rig)
+        self.camera = cam
         self.calibration = cam.calibration(f"sim_{self.rig.camera_id}")
         self.size = cam.size
         w, h = self.size
@@ -93,6 +96,9 @@ class CameraRenderer:
         img = cv2.warpPerspective(self.ground.bgr, m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_CONSTANT, borderValue=self.ground.far_color)
         cv2.copyTo(self.sky, self.sky_mask, img)
+        if self.pedestrians:
+            to_vehicle = np.linalg.inv(vehicle_to_world(east, north, heading))
+            draw_pedestrians(img, self.pedestrians, self.camera.project, to_vehicle)
         return img
 
     def render(self, east: float, north: float, heading: float, index: int) -> tuple[NDArray[np.uint8], float]:

@@ -1,0 +1,65 @@
+"""Pedestrians (thesis 10.1: the Case quad's "preponderance of fearless pedestrians"): people
+standing beside and on the road at seeded places along the route, drawn by the cameras as
+upright figures. The LIDAR does not see them (it looks at the road surface 7 m ahead).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from hal.sim.world import World, _normals
+
+HEIGHT = 1.7  # m
+WIDTH = 0.5
+
+
+@dataclass(frozen=True)
+class Pedestrian:
+    en: NDArray[np.float64]  # where the feet are, east/north m
+    color: tuple[int, int, int]  # clothes, BGR
+
+
+def place_pedestrians(world: World) -> list[Pedestrian]:
+    n = world.scenario.pedestrians
+    if n <= 0:
+        return []
+    rng = np.random.default_rng(world.scenario.seeds.world * 97 + 11)
+    c = world.route.curve
+    normals = _normals(c.points)
+    out = []
+    for _ in range(n):
+        i = int(rng.integers(0, len(c.points)))
+        half = world.route.widths[i] / 2
+        # Most on the verge or the sidewalk, some crossing the road.
+        off = rng.choice([-1.0, 1.0]) * (rng.uniform(half + 1.0, half + 4.0) if rng.random() < 0.75
+                                         else rng.uniform(0.0, half))
+        colour = tuple(int(v) for v in rng.integers(20, 230, 3))
+        out.append(Pedestrian(c.points[i] + normals[i] * off, colour))  # type: ignore[arg-type]
+    return out
+
+
+def draw_pedestrians(img: NDArray[np.uint8], people: list[Pedestrian], project, to_vehicle: NDArray[np.float64]) -> None:
+    """Draw the figures in front of the camera, far ones first. `project` maps (n, 3) vehicle
+    points to pixels (PinholeCamera.project); `to_vehicle` is the world -> vehicle 3x3."""
+    feet = [(to_vehicle @ np.r_[p.en, 1.0])[:2] for p in people]
+    order = sorted(range(len(people)), key=lambda k: -float(np.hypot(*feet[k])))
+    for k in order:
+        x, y = feet[k]
+        if y < 1.0 or np.hypot(x, y) > 60.0:
+            continue
+        side = np.array([WIDTH / 2, 0.0, 0.0])
+        base = np.array([x, y, 0.0])
+        top = base + np.array([0.0, 0.0, HEIGHT * 0.82])
+        quad = np.array([base - side, base + side, top + side, top - side])
+        ij = project(quad)
+        if not np.all(np.isfinite(ij)) or np.abs(ij).max() > 1e5:
+            continue
+        cv2.fillConvexPoly(img, np.round(ij).astype(np.int32), people[k].color, cv2.LINE_AA)
+        head = project(np.array([base + np.array([0.0, 0.0, HEIGHT - 0.12])]))[0]
+        radius = abs(project(np.array([base + np.array([0.12, 0.0, HEIGHT - 0.12])]))[0][0] - head[0])
+        if np.all(np.isfinite(head)):
+            cv2.circle(img, (int(head[0]), int(head[1])), max(1, int(radius)), (120, 150, 190), -1, cv2.LINE_AA)
