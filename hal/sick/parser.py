@@ -114,12 +114,19 @@ class StreamParser:
         self._suspect = max(0, self._suspect - n)
         self._rejected = {p - n for p in self._rejected if p >= n}
 
+    def _marker(self) -> bytes:
+        """What a frame start looks like: STX, plus the reply address when it is known."""
+        if self.replies and self.address is not None:
+            return bytes([STX, REPLY_BIT | self.address])
+        return bytes([STX])
+
     def _complete_frame_after(self, start: int) -> int:
         """Offset of the first complete valid frame beginning after `start`, or -1."""
         buf = self._buf
+        marker = self._marker()
         pos = start
         while True:
-            pos = buf.find(b"\x02", pos)
+            pos = buf.find(marker, pos)
             if pos < 0:
                 return -1
             if pos not in self._rejected:
@@ -134,9 +141,10 @@ class StreamParser:
 
     def _header_within(self, start: int, end: int) -> int:
         """Offset of the first plausible header in [start, end), or -1."""
+        marker = self._marker()
         pos = start
         while True:
-            pos = self._buf.find(b"\x02", pos, end)
+            pos = self._buf.find(marker, pos, end)
             if pos < 0:
                 return -1
             if self._plausible(pos) > 0:

@@ -87,3 +87,20 @@ def test_fuzz_every_intact_telegram_is_recovered(pieces: list[tuple[bytes, Teleg
         i += n
     p.expire()
     assert got == [tel for _garbage, tel in pieces]
+
+
+requests_st = st.builds(lambda addr, cmd, data: Telegram(addr, cmd, data),
+                        st.integers(0, 0x7F), st.integers(0, 0x7F), st.binary(max_size=60))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.binary(max_size=30), requests_st), min_size=1, max_size=6))
+def test_fuzz_the_device_side_recovers_every_request(
+        pieces: list[tuple[bytes, Telegram]]) -> None:
+    stream = b"".join(garbage + tel.encode() for garbage, tel in pieces)
+    p = StreamParser(replies=False)
+    got: list[Telegram] = []
+    for i in range(0, len(stream), 7):
+        got += _telegrams(p.feed(stream[i:i + 7]))
+    p.expire()
+    assert got == [tel for _garbage, tel in pieces]
