@@ -32,7 +32,7 @@ class RansacSettings(BaseModel):
     w_count: float = Field(0.5, ge=0, description="confidence weight of the inlier count")
     w_quality: float = Field(0.5, ge=0, description="confidence weight of the fit quality (rms vs cutoff)")
     max_a: float = Field(0.01, gt=0, description="1/m: fits curving more (|a|, radius 1/(2a) = 50 m) are not roads")
-    max_b: float = Field(0.6, gt=0, description="fits more oblique than this slope dx/dy at y=0 are dropped")
+    max_b: float = Field(0.6, gt=0, description="fits more oblique than this slope dx/dy (at their points' median y) are dropped")
 
     def params(self, top_k: int) -> RansacParams:
         return RansacParams(order=self.order, n_hypotheses=self.hypotheses, cutoff_min=self.cutoff_near,
@@ -68,7 +68,9 @@ def ransac_lines(
         if len(out) >= top_k:
             break
         a_, b_, _ = cand.coeffs
-        if cand.inliers < settings.min_points or abs(a_) > settings.max_a or abs(b_) > settings.max_b:
+        y_mid = float(np.median(xy[cand.inlier_mask, 1])) if cand.inliers else 0.0
+        slope = 2.0 * a_ * y_mid + b_  # where the line was measured, not extrapolated to y = 0
+        if cand.inliers < settings.min_points or abs(a_) > settings.max_a or abs(slope) > settings.max_b:
             continue
         y_in = xy[cand.inlier_mask, 1]
         rms = np.sqrt(cand.sse / max(cand.inliers, 1))
