@@ -37,8 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--pitch", type=float, default=15.2, metavar="DEG",
                    help="road scene: downward pitch (default 15.2 deg, road met ~7 m ahead)")
     p.add_argument("--faults", default="", metavar="SPEC",
-                   help="stream faults, e.g. crc=0.01,truncate=0.01,garbage=0.05,drop=0.01 "
-                        "(probabilities per scan)")
+                   help="faults, e.g. crc=0.01,truncate=0.01,garbage=0.05,drop=0.01 "
+                        "(probabilities per scan) and request_crc=0.1 (requests NAKed)")
     p.add_argument("--seed", type=int, default=0, help="random seed for faults and noise")
     p.add_argument("--mode-change-s", type=float, default=0.03, metavar="S",
                    help="time the device takes to switch modes (listing: up to 3 s)")

@@ -169,3 +169,17 @@ def test_disconnect_and_reconnect_by_itself(tmp_path: Path) -> None:
         th.join(10)
         _end(proc)
     assert not th.is_alive()
+
+
+def test_nak_is_retried_after_30_ms(tmp_path: Path) -> None:
+    with Emulator(tmp_path / "lms", faults=Faults(request_crc=0.3), seed=1) as emu:
+        drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=500000, retries=6))
+        drv.connect()
+        assert len(_collect(drv, 0.3)) >= 5
+        drv.close()
+    log = list(emu.stats.rx_log)
+    naks = [i for i, (_t, bad) in enumerate(log) if bad]
+    assert naks and drv.stats.naks >= len(naks) - 1  # the last may be the closing 20h 25h
+    for i in naks:
+        if i + 1 < len(log):
+            assert log[i + 1][0] - log[i][0] >= 0.030  # listing 4.3: wait >= 30 ms after NAK

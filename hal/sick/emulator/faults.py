@@ -1,9 +1,11 @@
-"""Fault injection on the emulator's measured-value stream: `crc=P,truncate=P,garbage=P,drop=P`.
+"""Fault injection: `crc=P,truncate=P,garbage=P,drop=P` on the measured-value stream, and
+`request_crc=P` on the host's requests.
 
 - crc: one byte of the telegram is flipped, so its CRC fails;
 - truncate: the telegram stops at a random point (the next one follows directly);
 - garbage: 1..32 random bytes are put on the line before the telegram;
-- drop: the scan is not sent at all (its scan index is missing).
+- drop: the scan is not sent at all (its scan index is missing);
+- request_crc: a request arrives damaged, so the device answers NAK (listing 4.3).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KINDS = ("crc", "truncate", "garbage", "drop")
+KINDS = ("crc", "truncate", "garbage", "drop", "request_crc")
 
 
 class FaultSpecError(ValueError):
@@ -25,6 +27,7 @@ class Faults:
     truncate: float = 0.0
     garbage: float = 0.0
     drop: float = 0.0
+    request_crc: float = 0.0  # a request damaged on its way to the device: it answers NAK
 
     @classmethod
     def parse(cls, spec: str) -> Faults:

@@ -45,6 +45,8 @@ class EmulatorStats:
     truncate_faults: int = 0
     garbage_faults: int = 0
     drop_faults: int = 0
+    # (monotonic s, bad CRC?) of each frame received, most recent ones
+    rx_log: deque[tuple[float, bool]] = field(default_factory=lambda: deque(maxlen=10000))
     # (scan index, damaged?) of the most recent scans put on the line (dropped ones too)
     stream: deque[tuple[int, bool]] = field(default_factory=lambda: deque(maxlen=10000))
     # (scan index, monotonic ns when its last byte was written), if record_last_bytes
@@ -150,6 +152,10 @@ class Emulator:
                     for ev in parser.feed(data):
                         if not isinstance(ev, Telegram | BadFrame):
                             continue
+                        if (isinstance(ev, Telegram) and self.faults.request_crc
+                                and self.rng.random() < self.faults.request_crc):
+                            ev = BadFrame(ev.address)  # damaged on the line
+                        self.stats.rx_log.append((now, isinstance(ev, BadFrame)))
                         with self._lock:
                             if isinstance(ev, BadFrame):
                                 self.stats.bad_frames += 1
