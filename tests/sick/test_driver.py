@@ -183,3 +183,22 @@ def test_nak_is_retried_after_30_ms(tmp_path: Path) -> None:
     for i in naks:
         if i + 1 < len(log):
             assert log[i + 1][0] - log[i][0] >= 0.030  # listing 4.3: wait >= 30 ms after NAK
+
+
+def test_power_cycle_mid_stream_is_survived(tmp_path: Path) -> None:
+    with Emulator(tmp_path / "lms") as emu:
+        drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=500000, stall_s=0.5))
+        stop = threading.Event()
+        th = threading.Thread(target=drv.run, args=(stop, lambda ev: None), daemon=True)
+        th.start()
+        try:
+            _wait(lambda: drv.connected and drv.stats.scans > 10, 15, "streaming")
+            emu.power_cycle()  # back to 9600, silent: the driver notices the stall
+            _wait(lambda: drv.stats.connects == 2 and drv.connected, 15, "streaming again")
+            before = drv.stats.scans
+            _wait(lambda: drv.stats.scans > before + 10, 5, "scans after the power cycle")
+            assert emu.device.baud == 500000 and emu.device.eeprom_writes == 1
+            assert drv.stats.disconnects == 1
+        finally:
+            stop.set()
+            th.join(10)

@@ -22,13 +22,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hal.sick import commands as cmd
 from hal.sick.emulator.device import LmsDevice, Reaction
 from hal.sick.emulator.faults import Faults, apply
 from hal.sick.emulator.pty_link import PtyLink
 from hal.sick.emulator.scene import RoadScene, ScanSource
 from hal.sick.parser import BadFrame, StreamParser
 from hal.sick.telegram import Telegram
-from hal.sick.timing import HOST_GAP_MAX_S, SCAN_PERIOD_S, byte_time, scan_stride
+from hal.sick.timing import (
+    HOST_GAP_MAX_S,
+    POWER_ON_BAUD,
+    SCAN_PERIOD_S,
+    byte_time,
+    scan_stride,
+)
 
 HOST_BUFFER = 64 * 1024
 
@@ -79,6 +86,7 @@ class Emulator:
         self._thread: threading.Thread | None = None
         self._lock = threading.Lock()  # guards device state read by tests
         self._held = bytearray()  # written but not yet taken by the pty
+        self._power_cycle = threading.Event()
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> Emulator:
@@ -93,6 +101,11 @@ class Emulator:
             self._thread.join(timeout=5)
         if self.link:
             self.link.close()
+
+    def power_cycle(self) -> None:
+        """Switch the device off and on: 9600 Bd, on-request mode, stream stopped, then the
+        90h message; the configuration (EEPROM) survives. The pty stays open."""
+        self._power_cycle.set()
 
     def run(self, stop: threading.Event) -> None:
         self._stop = stop
@@ -127,6 +140,14 @@ class Emulator:
         queue.append(_Out(time.monotonic() + dev.timing.ack_s, dev.power_on_message()))
         while not self._stop.is_set():
             now = time.monotonic()
+            if self._power_cycle.is_set():
+                self._power_cycle.clear()
+                with self._lock:
+                    dev.baud, dev.operating_mode = POWER_ON_BAUD, cmd.MODE_ON_REQUEST
+                cur, stream_on = None, False
+                queue.clear()
+                parser.clear()
+                queue.append(_Out(now + dev.timing.reset_s, dev.power_on_message()))
             # -- receive
             if cur is not None or queue:
                 timeout = 0.0005
