@@ -71,8 +71,24 @@ def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy:
         ij = ij[np.all(np.isfinite(ij), axis=1)].astype(int)
         ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
         seed[ij[:, 1], ij[:, 0]] = True
+        if seed.sum() < 5:
+            seed = _nearest_ground(view, w, h, seed_xy)
     mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean, p.row_band)
     return mask, view
+
+
+def _nearest_ground(view: ScaledView, w: int, h: int, seed_xy: np.ndarray) -> np.ndarray:
+    """Fallback seed when the patch is out of view (a side camera aimed far out): the 3% of
+    pixels whose ground lies nearest the patch, which is nearest the vehicle."""
+    jj, ii = np.mgrid[0:h, 0:w]
+    xy = view.to_ground(np.column_stack([ii.ravel(), jj.ravel()]))
+    centre = seed_xy.mean(axis=0)
+    d = np.hypot(xy[:, 0] - centre[0], xy[:, 1] - centre[1])
+    d = np.where(np.isfinite(d), d, np.inf)
+    k = max(5, d.size * 3 // 100)
+    seed = np.zeros(d.size, bool)
+    seed[np.argpartition(d, k)[:k]] = True
+    return seed.reshape(h, w) & np.isfinite(d).reshape(h, w)
 
 
 def seed_points(p: TextureParams, centre: np.ndarray, lateral: float = 0.0) -> np.ndarray:
