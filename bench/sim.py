@@ -52,7 +52,9 @@ def main() -> None:
     ground = load_ground(world)
     ground_s = time.perf_counter() - t0
     sc = world.scenario
-    poses = [(*world.route.curve.at(s), world.route.curve.heading_at(s)) for s in np.linspace(5, 200, N)]
+    # A drive: consecutive frames 1/15 s apart at the scenario's speed, through a curve.
+    along = 40.0 + np.arange(N) * sc.speed / RATE_HZ
+    poses = [(*world.route.curve.at(s), world.route.curve.heading_at(s)) for s in along]
     # Baseline: one remap of 640x480 from the raster, maps prepared beforehand.
     rng = np.random.default_rng(0)
     gx, gy = ground.geometry.width, ground.geometry.height

@@ -26,6 +26,7 @@ AE_TARGET = 105.0  # mean grey level the auto-exposure aims at
 NOISE_SIGMA = 3.0  # grey levels of sensor noise
 NOISE_MEAN = 8  # noise is stored as uint8 around this mean
 BASE_EXPOSURE_US = 4000.0
+SKY_STEP_DEG = 5.0
 
 
 def vehicle_to_world(east: float, north: float, heading_deg: float) -> NDArray[np.float64]:
@@ -61,29 +62,49 @@ class CameraRenderer:
         dist = np.hypot(xy[:, 0] - self.rig.mount.x, xy[:, 1] - self.rig.mount.y)
         sky = ~np.isfinite(dist) | (dist > MAX_RANGE)
         self.sky_mask = sky.reshape(h, w).astype(np.uint8)
-        self.sky = self._sky_image(cam)
+        self._sky_base(cam)
         rng = np.random.default_rng(self.seed)
         noise = rng.normal(NOISE_MEAN, NOISE_SIGMA, (h + 32, w + 32, 3))
         self._noise = np.clip(noise, 0, 255).astype(np.uint8)
         self._to_cells = self.ground.geometry.world_to_cell()
 
-    def _sky_image(self, cam) -> NDArray[np.uint8]:
-        """A sky brighter at the horizon, with a glow where the sun is in view."""
+    def _sky_base(self, cam) -> None:
+        """The sky without the sun: brighter towards the horizon, slightly blue; and the
+        viewing ray of every pixel (vehicle axes) for the sun's glow."""
         w, h = self.size
         rot, _ = cam.world_to_camera()
         k_inv = np.linalg.inv(cam.intrinsics.matrix)
         jj, ii = np.mgrid[0:h, 0:w]
-        rays = np.stack([ii, jj, np.ones_like(ii)], axis=-1).reshape(-1, 3) @ k_inv.T @ rot  # vehicle axes
+        rays = np.stack([ii, jj, np.ones_like(ii)], axis=-1).reshape(-1, 3) @ k_inv.T @ rot
         rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-        elev = np.clip(rays[:, 2], 0.0, 1.0)
-        base = self.lighting.sky * (1.0 - 0.25 * elev)
-        bgr = np.stack([base, base * 0.93, base * 0.82], axis=-1)  # slightly blue
-        # The sun's direction relative to the car heading is not known here; the glow sits on
-        # the camera's own azimuth of the sun as if the car faced north (kept fixed, cheap).
-        az, el = np.radians(self.lighting.sun_azimuth), np.radians(self.lighting.sun_elevation)
-        sun = np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)])
-        glow = np.clip(rays @ sun, 0.0, 1.0) ** 40 * 60.0
-        return np.clip(bgr + glow[:, None], 0, 255).astype(np.uint8).reshape(h, w, 3)
+        base = self.lighting.sky * (1.0 - 0.25 * np.clip(rays[:, 2], 0.0, 1.0))
+        self._sky_plain = np.stack([base, base * 0.93, base * 0.82], axis=-1).astype(np.float32)
+        self._rays = rays.astype(np.float32)
+        self._sky_cache: dict[int, NDArray[np.uint8]] = {}
+
+    def sky_for(self, heading: float) -> NDArray[np.uint8]:
+        """The sky seen with the car heading `heading` deg: the sun's glow where the sun is
+        (cached per 5 deg of heading)."""
+        key = int(round(heading / SKY_STEP_DEG)) % int(360 / SKY_STEP_DEG)
+        sky = self._sky_cache.get(key)
+        if sky is None:
+            if len(self._sky_cache) > 24:
+                self._sky_cache.clear()
+            az = np.radians(self.lighting.sun_azimuth - key * SKY_STEP_DEG)  # relative to the car
+            el = np.radians(self.lighting.sun_elevation)
+            sun = np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)], np.float32)
+            w, h = self.size
+            if float((self._rays[::97] @ sun).max()) < 0.88:  # sun far out of view: no glow to add
+                plain = self._sky_cache.get(-1)
+                if plain is None:
+                    plain = np.clip(self._sky_plain, 0, 255).astype(np.uint8).reshape(h, w, 3)
+                    self._sky_cache[-1] = plain
+                sky = plain
+            else:
+                glow = np.clip(self._rays @ sun, 0.0, 1.0) ** 40 * 70.0
+                sky = np.clip(self._sky_plain + glow[:, None], 0, 255).astype(np.uint8).reshape(h, w, 3)
+            self._sky_cache[key] = sky
+        return sky
 
     def homography(self, east: float, north: float, heading: float) -> NDArray[np.float64]:
         """Image pixel -> raster cell, for the vehicle at a pose."""
@@ -95,7 +116,7 @@ class CameraRenderer:
         m = self.homography(east, north, heading)
         img = cv2.warpPerspective(self.ground.bgr, m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_CONSTANT, borderValue=self.ground.far_color)
-        cv2.copyTo(self.sky, self.sky_mask, img)
+        cv2.copyTo(self.sky_for(heading), self.sky_mask, img)
         if self.pedestrians:
             to_vehicle = np.linalg.inv(vehicle_to_world(east, north, heading))
             draw_pedestrians(img, self.pedestrians, self.camera.project, to_vehicle)
