@@ -77,8 +77,8 @@ def run(args: argparse.Namespace) -> int:
     device = LmsDevice(baud=args.baud,
                        timing=replace(Timing(), mode_change_s=args.mode_change_s))
     stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     emulator = Emulator(args.link, device=device, source=source, faults=faults, seed=args.seed)
     print(f"sick-emulator: LMS291-S14 at {args.baud} Bd on {args.link}", file=sys.stderr,
           flush=True)
@@ -87,6 +87,9 @@ def run(args: argparse.Namespace) -> int:
     except (LinkError, OSError) as exc:
         print(f"sick-emulator: {args.link}: {exc}", file=sys.stderr)
         return 1
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     s = emulator.stats
     print(f"sick-emulator: stopped; {s.requests} requests, {s.scans_sent} scans sent, "
           f"{device.eeprom_writes} EEPROM writes", file=sys.stderr)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dexlaunch.cli import main
 from hal.sick.emulator.scene import RecordedScans
 from hal.sick.node import IDENTITY, calibration_id
 from tests.conftest import REPO
@@ -19,29 +20,28 @@ from tests.conftest import REPO
 ENV = dict(os.environ, PYTHONPATH=str(REPO))
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dexlaunch", "sick-emulator", *args],
-                          env=ENV, capture_output=True, text=True, timeout=30)
-
-
-def test_help_explains_the_options() -> None:
-    out = _cli("--help")
-    assert out.returncode == 0
+def test_help_explains_the_options(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as done:
+        main(["sick-emulator", "--help"])
+    assert done.value.code == 0
+    out = capsys.readouterr().out
     for word in ("--link", "--faults", "--scene", "--baud", "pseudo-terminal"):
-        assert word in out.stdout
+        assert word in out
 
 
-def test_bad_input_exits_2_naming_the_value(tmp_path: Path) -> None:
-    out = _cli("--link", str(tmp_path / "lms"), "--faults", "crc=2")
-    assert out.returncode == 2 and "crc=2" in out.stderr and "Traceback" not in out.stderr
+def test_bad_input_exits_2_naming_the_value(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sick-emulator", "--link", str(tmp_path / "lms"), "--faults", "crc=2"]) == 2
+    assert "crc=2" in capsys.readouterr().err
     bad = tmp_path / "scans.npz"
     np.savez(bad, ranges=np.zeros((3, 10)), reflectivity=np.zeros((3, 10)))
-    out = _cli("--link", str(tmp_path / "lms"), "--scene", str(bad))
-    assert out.returncode == 2 and str(bad) in out.stderr and "(N, 181)" in out.stderr
+    assert main(["sick-emulator", "--link", str(tmp_path / "lms"), "--scene", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "(N, 181)" in err
     regular = tmp_path / "file"
     regular.write_text("keep me")
-    out = _cli("--link", str(regular))
-    assert out.returncode == 1 and "not a symlink" in out.stderr
+    assert main(["sick-emulator", "--link", str(regular)]) == 1
+    assert "not a symlink" in capsys.readouterr().err
     assert regular.read_text() == "keep me"
 
 
