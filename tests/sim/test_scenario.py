@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hal.sim.scenario import load_scenario
@@ -49,3 +50,19 @@ def test_cli_reports_bad_scenario_without_traceback(tmp_path: Path) -> None:
                        capture_output=True, text=True, timeout=60, cwd=REPO)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and "missing.rndf" in r.stderr
+
+
+def test_mdf_route_visits_the_checkpoints_in_order(shared_data: Path) -> None:
+    from hal.sim.scenario import scenario_from_dict
+    from modules.roadnet import load_mdf
+
+    rndf, mdf = shared_data / "rndf" / "swri_site_visit.rndf", shared_data / "rndf" / "swri_site_visit.mdf"
+    # At the RNDF's own lane width the rebuilt second lanes stay on their waypoints.
+    world = World(scenario_from_dict({"rndf": str(rndf), "route": {"mdf": str(mdf)}, "lane_width": 4.572}))
+    where = {c.number: c.waypoint for lane in world.graph.rndf.lanes for c in lane.checkpoints}
+    pts = np.array([world.graph.points_en[where[n]] for n in load_mdf(mdf).checkpoints])
+    proj = [world.route.curve.project(p) for p in pts]  # nearest: the adjacent lane is 4 m away
+    s, lateral = np.array([p.s for p in proj]), np.array([p.lateral for p in proj])
+    assert np.all(np.diff(s) > 0), f"checkpoints out of order along the route: {s}"
+    assert np.abs(lateral).max() < 1.0
+    assert [str(p.lane) for p in world.pieces] == ["1.2", "2.1", "2.2", "1.1"]
