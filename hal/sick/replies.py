@@ -49,6 +49,16 @@ def mode_switched(tel: Telegram) -> bool:
     return data[0] == 0
 
 
+def reset_confirmed(tel: Telegram) -> bool:
+    """91h: the device accepted 10h and resets; 90h follows (7.3.3)."""
+    return tel.command == RESET_CONFIRMED and not tel.data
+
+
+def rejected(tel: Telegram) -> bool:
+    """92h: a correct frame with a command the device cannot carry out now (7.3.4)."""
+    return tel.command == REJECTED
+
+
 def text(tel: Telegram, code: int) -> str:
     """90h power-on string or BAh type string, e.g. 'LMS291;S14;X01.27'."""
     return _expect(tel, code).decode("ascii", "replace").strip()

@@ -39,6 +39,38 @@ def test_listing_vectors_round_trip(hexstr: str, is_reply: bool, address: int, c
     assert tel.encode() == frame
 
 
+TYPE_TEXT = "4C 4D 53 32 30 30 3B 33 30 31 30 36 33 3B 56 30 32 2E 31 30 20"
+MORE_EXAMPLES = [  # further complete telegrams printed in the listing (table numbers)
+    ("02 80 17 00 BA " + TYPE_TEXT + " 10 22 61", True),  # 7-57 type reply
+    ("02 00 02 00 30 01 31 18", False),  # 6-16
+    ("02 00 0A 00 20 30 53 49 43 4B 5F 4C 4D 53 EE F5", False),  # 7-16 test password
+    ("02 00 06 00 20 27 1B 00 2B 01 FF FE", False),  # 7-14
+    ("02 00 02 00 20 24 34 08", False),  # 6-13
+    ("02 00 01 00 10 34 12", False),  # 7-3 reset
+    ("02 00 05 00 3B B4 00 32 00 3B 1F", False),  # 7-59 (3Bh: not for the S14)
+    ("02 00 23 00 77 00 00 46 00 00 00 01 00 00 02 02 02 00 00 0A 0A 50 64 00 0A 0A 50 80 00"
+     " 0A 0A 50 64 00 00 00 00 02 00 7B 4B", False),  # 7-123 configuration
+    ("02 80 02 00 91 10 79 30", True),  # 7-7
+]
+
+
+@pytest.mark.parametrize(("hexstr", "is_reply"), MORE_EXAMPLES)
+def test_more_listing_examples_have_valid_crcs(hexstr: str, is_reply: bool) -> None:
+    frame = bytes.fromhex(hexstr)
+    assert decode(frame, is_reply=is_reply).encode() == frame
+
+
+def test_the_two_misprinted_listing_examples_are_rejected() -> None:
+    """Table 6-4 prints CRC 5F B2 for the installation-mode request (Table 7-12 has BE C5,
+    which is what the CRC gives), and Table 6-2 prints 63 56 for the 90h power-on reply,
+    one bit off the computed 63 5E. The parser must not accept either as printed."""
+    with pytest.raises(TelegramError, match="CRC"):
+        decode(bytes.fromhex("02 00 0A 00 20 00 53 49 43 4B 5F 4C 4D 53 5F B2"), is_reply=False)
+    power_on = bytes.fromhex("02 80 17 00 90 " + TYPE_TEXT + " 10 63 56")
+    with pytest.raises(TelegramError, match="5E63h"):
+        decode(power_on, is_reply=True)
+
+
 def test_builders_make_the_listing_telegrams() -> None:
     assert cmd.request_status() == bytes.fromhex("02 00 01 00 31 15 12")
     assert cmd.request_type() == bytes.fromhex("02 00 01 00 3A 1E 12")
@@ -138,3 +170,12 @@ def test_c4_layout_errors() -> None:
         rep.range_reflectivity(Telegram(0x80, 0xC4, data[:-5], 0x10), coding)
     with pytest.raises(rep.ReplyError, match="expected reply C4h"):
         rep.range_reflectivity(Telegram(0x80, 0xB0, data, 0x10), coding)
+
+
+def test_short_replies_of_the_listing() -> None:
+    reset = decode(bytes.fromhex("02 80 02 00 91 10 79 30"), is_reply=True)  # Table 7-7
+    refused = decode(bytes.fromhex("02 80 02 00 92 10 7F 33"), is_reply=True)  # Table 7-9
+    assert rep.reset_confirmed(reset) and not rep.rejected(reset) and rep.rejected(refused)
+    ok = decode(bytes.fromhex("02 80 03 00 A0 00 10 16 0A"), is_reply=True)
+    assert rep.mode_switched(ok)
+    assert not rep.mode_switched(Telegram(0x80, 0xA0, b"\x01", 0x10))
