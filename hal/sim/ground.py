@@ -20,7 +20,8 @@ from numpy.typing import NDArray
 
 from hal.sim.presets import COBBLE, CONCRETE, GRAVEL, Surface
 from hal.sim.textures import cobble_tile, noise_tile, sample_tile
-from hal.sim.world import TrueLane, World, _normals, smooth_noise
+from hal.sim.world import TrueLane, World, right_normals, smooth_noise
+from modules.roadnet import LaneId
 
 SHIFT = 4  # cv2 sub-pixel bits for drawing
 EDGE_LINE_INSET = 0.15  # m from the road edge to the outer side of an edge line
@@ -161,7 +162,7 @@ class _Canvas:
 
     def line(self, mask: NDArray[np.uint8], pts: NDArray[np.float64], width_m: float) -> None:
         """A band of `width_m` centred on a polyline, drawn as a strip (exact edges)."""
-        n = _normals(pts)
+        n = right_normals(pts)
         self.strip(mask, pts - n * width_m / 2, pts + n * width_m / 2)
 
 
@@ -258,7 +259,7 @@ class PaintLine:
     width: float
     surface: Surface
     kind: str  # edge | center
-    lane: object
+    lane: LaneId
 
 
 def paint_lines(world: World) -> list[PaintLine]:
@@ -297,7 +298,7 @@ class _Features:
         pre = lane.preset
         s = lane.curve.s
         length = s[-1]
-        n = _normals(lane.points)
+        n = right_normals(lane.points)
         for _ in range(rng.poisson(pre.cracks_per_100m * length / 100.0)):
             i = rng.integers(0, len(s))
             p = lane.points[i] + n[i] * rng.uniform(-0.45, 0.45) * lane.widths[i]
@@ -358,7 +359,7 @@ class _Features:
             seed = lane.id.a * 1000 + lane.id.b
             ragged = pre.edge_ragged * (0.5 + 0.5 * smooth_noise(s, 9.0, seed)) * (
                 0.6 + 0.4 * smooth_noise(s, 2.3, seed + 1))
-        n = _normals(lane.points)
+        n = right_normals(lane.points)
         half = lane.widths / 2
         # Inner edges (towards the next lane) overlap it a little so no seam shows.
         left = lane.points - n * np.where(lane.left_inner, half + 0.2, half - ragged)[:, None]
@@ -375,7 +376,7 @@ class _Features:
                 cv.strip(cm, left[a:b + 1], right[a:b + 1])
 
     def _outer_band(self, cv: _Canvas, lane: TrueLane, mask: NDArray[np.uint8], start: float, width: float) -> None:
-        n = _normals(lane.points)
+        n = right_normals(lane.points)
         half = lane.widths / 2
         for side, inner in ((-1.0, lane.left_inner), (1.0, lane.right_inner)):
             a_off = half + start
@@ -403,7 +404,7 @@ class _Features:
         pre = lane.preset
         s = lane.curve.s
         painted = s <= pre.paint_fraction * s[-1] + 1e-9
-        n = _normals(lane.points)
+        n = right_normals(lane.points)
         half = lane.widths / 2
         pw = pre.paint_width
         out: list[PaintLine] = []

@@ -13,6 +13,7 @@ the surface under the hit (high on paint), plus the false highs of a shallow gra
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,10 +146,10 @@ class ScanFeed:
     """A ScanSource for the SICK emulator: scans of the LidarSim at the pose `pose()` gives."""
 
     sim: LidarSim
-    pose: object  # callable () -> (east, north, heading) or None before the first pose
+    pose: Callable[[], tuple[float, float, float] | None]  # (east, north, heading), None before the first
 
     def __call__(self, scan_index: int) -> tuple[NDArray[np.float64], NDArray[np.uint8]]:
-        p = self.pose()  # type: ignore[operator]
+        p = self.pose()
         if p is None:
             return np.full(BEAMS, np.nan), np.zeros(BEAMS, np.uint8)
         return self.sim.scan(*p, scan_index)

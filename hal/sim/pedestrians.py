@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from hal.sim.world import World, _normals
+from hal.sim.world import World, right_normals
 
 HEIGHT = 1.7  # m
 WIDTH = 0.5
@@ -29,7 +29,7 @@ def place_pedestrians(world: World) -> list[Pedestrian]:
         return []
     rng = np.random.default_rng(world.scenario.seeds.world * 97 + 11)
     c = world.route.curve
-    normals = _normals(c.points)
+    normals = right_normals(c.points)
     out = []
     for _ in range(n):
         i = int(rng.integers(0, len(c.points)))

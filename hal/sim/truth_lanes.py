@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from hal.sim.render import vehicle_to_world
-from hal.sim.world import World, _normals
+from hal.sim.world import World, right_normals
 from modules.lanegeom.fit import polyfit_xy
 from topics.messages import LineFit, TrueLanes
 from topics.messages.lines import LinePosition
@@ -33,7 +33,7 @@ class TrueLaneTracker:
         if len(ss) < 4:
             return TrueLanes(stamp=stamp, source="sim_world", lane_width=width)
         centre = route.curve.at(ss)
-        normals = _normals(centre)
+        normals = right_normals(centre)
         half = np.interp(ss, route.curve.s, route.widths)[:, None] / 2
         inv = np.linalg.inv(vehicle_to_world(east, north, heading))
 

@@ -24,7 +24,7 @@ from modules.roadnet.centerline import Polyline
 SPACING = 0.25  # m between centreline points
 
 
-def _normals(points: NDArray[np.float64]) -> NDArray[np.float64]:
+def right_normals(points: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit normals to the right of the direction of travel."""
     d = np.gradient(points, axis=0)
     d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
@@ -62,7 +62,7 @@ class TrueLane:
 
     def edges(self, extra: float | NDArray[np.float64] = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Left and right edge polylines, pushed `extra` m outwards."""
-        n = _normals(self.points)
+        n = right_normals(self.points)
         half = (self.widths / 2 + extra)[:, None]
         return self.points - n * half, self.points + n * half
 
@@ -94,7 +94,7 @@ class World:
             width = scenario.lane_width or pre.lane_width or self.graph.lanes[lid].width_m
             true_pts = Polyline(warp.apply(pts)).resample(SPACING)
             s = Polyline(true_pts).s
-            widths = width + pre.width_variation * smooth_noise(s, 40.0, hash((lid.a, 7)) % 2**32)
+            widths = width + pre.width_variation * smooth_noise(s, 40.0, scenario.seeds.world * 1009 + lid.a)
             self.lanes[lid] = TrueLane(lid, pre, true_pts, widths)
         self._classify_edges()
         self.pieces = self._pieces()
@@ -120,7 +120,7 @@ class World:
             width = self.scenario.lane_width or pre.lane_width or self.graph.lanes[first].width_m
             base = raw[first]
             base_curve = Polyline(base)
-            normals = _normals(base)
+            normals = right_normals(base)
             for rank, lid in enumerate(ids[1:], start=1):
                 probe = raw[lid][:: max(1, len(raw[lid]) // 20)]
                 proj = [base_curve.project(p) for p in probe]

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hal.sim.camera_backend import sensor_seed
 from hal.sim.ground import GroundBuilder
 from hal.sim.lidar import LidarSim
 from hal.sim.render import CameraRenderer
@@ -21,7 +22,7 @@ def _frames_and_scans(tmp: Path, seed: int) -> tuple[list[np.ndarray], list[np.n
     pose = world.start_pose()
     frames = []
     for cam_id, rig in cameras(world.scenario).items():
-        r = CameraRenderer(rig, ground, world.scenario.lighting, hash((seed, cam_id)) % 2**32)
+        r = CameraRenderer(rig, ground, world.scenario.lighting, sensor_seed(seed, cam_id))
         frames += [r.render(pose[0], pose[1] + k * 0.5, pose[2], k)[0] for k in range(3)]
     sim = LidarSim(world, ground, lidar_calibration(world.scenario), seed)
     scans = [np.concatenate([r, f.astype(float)]) for r, f in (sim.scan(*pose, k) for k in range(3))]
