@@ -121,6 +121,11 @@ class SickDriver:
     def _events(self, timeout: float) -> list[tuple[object, int]]:
         """Parsed events with each telegram's last-byte time (ns); raises on a lost port."""
         assert self.link is not None
+        missing = self.parser.missing
+        if missing > 32:
+            # the rest of a telegram is on its way: wait for most of it in one go rather
+            # than waking for every few bytes (a scan is 561 bytes)
+            time.sleep(min(timeout, (missing - 25) * byte_time(self.link.baud)))
         data = self.link.read(timeout)
         now = self.clock_ns()
         if not data:

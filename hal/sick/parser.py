@@ -76,6 +76,14 @@ class StreamParser:
         """Bytes held back waiting for the rest of a frame."""
         return len(self._buf)
 
+    @property
+    def missing(self) -> int:
+        """Bytes still to come for the frame begun at the head of the buffer (0 if none)."""
+        if not self._buf or self._buf[0] != STX:
+            return 0
+        total = self._plausible(0)
+        return max(0, total - len(self._buf)) if total > 0 else 0
+
     def _plausible(self, pos: int) -> int:
         """Total frame size if a header at `pos` is plausible, 0 if not, -1 if too short."""
         buf = self._buf

@@ -38,6 +38,9 @@ from hal.sick.timing import (
 )
 
 HOST_BUFFER = 64 * 1024
+# Output is released in steps of about this long: a USB serial adapter delivers 1 ms frames,
+# and finer steps only cost both sides CPU.
+PACE_S = 0.001
 
 
 @dataclass
@@ -150,7 +153,7 @@ class Emulator:
                 queue.append(_Out(now + dev.timing.reset_s, dev.power_on_message()))
             # -- receive
             if cur is not None or queue:
-                timeout = 0.0005
+                timeout = PACE_S
             else:
                 timeout = max(0.0, min(next_scan - now, 0.01))
             ready, _, _ = select.select([link.master], [], [], timeout)
