@@ -94,15 +94,18 @@ class CameraRenderer:
             el = np.radians(self.lighting.sun_elevation)
             sun = np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)], np.float32)
             w, h = self.size
-            if float((self._rays[::97] @ sun).max()) < 0.88:  # sun far out of view: no glow to add
-                plain = self._sky_cache.get(-1)
-                if plain is None:
-                    plain = np.clip(self._sky_plain, 0, 255).astype(np.uint8).reshape(h, w, 3)
-                    self._sky_cache[-1] = plain
+            plain = self._sky_cache.get(-1)
+            if plain is None:
+                plain = np.clip(self._sky_plain, 0, 255).astype(np.uint8).reshape(h, w, 3)
+                self._sky_cache[-1] = plain
+            near = np.flatnonzero(self._rays @ sun > 0.88)  # within ~28 deg of the sun
+            if len(near) == 0:
                 sky = plain
             else:
-                glow = np.clip(self._rays @ sun, 0.0, 1.0) ** 40 * 70.0
-                sky = np.clip(self._sky_plain + glow[:, None], 0, 255).astype(np.uint8).reshape(h, w, 3)
+                glow = (self._rays[near] @ sun) ** 40 * 70.0
+                flat = plain.reshape(-1, 3).copy()
+                flat[near] = np.clip(self._sky_plain[near] + glow[:, None], 0, 255).astype(np.uint8)
+                sky = flat.reshape(h, w, 3)
             self._sky_cache[key] = sky
         return sky
 
