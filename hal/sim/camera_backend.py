@@ -6,7 +6,8 @@ camera node publishes simulated frames exactly as it publishes real ones (thesis
     parameters: fps=15, pose=bus|lockstep, follow=map|truth (lockstep), pace=1|0,
                 format=bgr|yuyv, noise=1|0
 
-`pose=bus` reads the true pose the simulated vehicle controller publishes; `pose=lockstep`
+Without `scenario=` the scenario comes from $DEXTER_SIM_SCENARIO (so base.yaml's plain
+`sim:front_left` specs work). `pose=bus` reads the true pose the simulated vehicle controller publishes; `pose=lockstep`
 drives the scenario's own deterministic run (hal.sim.runner) and renders frame k at time k/fps,
 so every camera of a scenario sees the same drive without a bus. `pace=0` renders as fast as
 asked (offline); frame stamps are then simulated time.
@@ -14,6 +15,7 @@ asked (offline); frame stamps are then simulated time.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 import zlib
@@ -39,6 +41,7 @@ PARAMS = {
     "noise": flag(True),
 }
 POSE_TOPIC = "dex/truth/pose"
+SCENARIO_ENV = "DEXTER_SIM_SCENARIO"  # the scenario of specs without scenario= (base.yaml's)
 _BUS_LOCK = threading.Lock()
 _BUS: list[object] = []  # one Zenoh session per process, shared by its sim cameras
 
@@ -70,8 +73,9 @@ class SimCamera:
 
         self.spec = spec
         opts = spec.take(PARAMS)
+        opts["scenario"] = opts["scenario"] or os.environ.get(SCENARIO_ENV, "")
         if not opts["scenario"]:
-            raise spec.error("scenario=", "missing: sim:CAMERA?scenario=scenarios/nqe.yaml")
+            raise spec.error("scenario=", f"missing: sim:CAMERA?scenario=scenarios/nqe.yaml (or set ${SCENARIO_ENV})")
         try:
             world = World(load_scenario(opts["scenario"]))
         except (ScenarioError, ValueError) as exc:

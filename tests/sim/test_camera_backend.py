@@ -47,8 +47,13 @@ def test_lockstep_frames_and_spec_errors(tmp_path: Path, monkeypatch: pytest.Mon
     assert frames[1].stamp_ns - frames[0].stamp_ns == pytest.approx(1e9 / 15, abs=1e3)
     with pytest.raises(CameraNotFound, match="known: front_left"):
         open_camera(f"sim:rear?scenario={scen}")
+    monkeypatch.delenv("DEXTER_SIM_SCENARIO", raising=False)
     with pytest.raises(SpecError, match="scenario="):
         open_camera("sim:front_center")
+    monkeypatch.setenv("DEXTER_SIM_SCENARIO", str(scen))
+    env_cam = open_camera("sim:front_center?pose=lockstep&pace=0")
+    assert env_cam.read().data.shape == (480, 640, 3)
+    env_cam.close()
     with pytest.raises(SpecError, match="pose="):
         open_camera(f"sim:front_center?scenario={scen}&pose=gps")
 
