@@ -101,3 +101,18 @@ def test_frame_from_the_bus_pose_in_another_process(tmp_path: Path) -> None:
                              noise=False).render(
         *world.frame.to_en(pose.latitude, pose.longitude).reshape(2), pose.heading, 0)
     assert np.array_equal(got, want)
+
+
+def test_noisy_lockstep_frames_are_the_same_in_every_process(tmp_path: Path) -> None:
+    scen = _scenario(tmp_path)
+    env = {**os.environ, "DEXTER_SIM_CACHE": str(tmp_path / "cache")}
+    shots = []
+    for k in range(2):
+        out = tmp_path / f"f{k}.png"
+        r = subprocess.run([sys.executable, "-m", "dexlaunch", "camera", "grab",
+                            f"sim:side_right?scenario={scen}&pose=lockstep&pace=0", "-o", str(out), "--skip", "3"],
+                           capture_output=True, text=True, timeout=60, cwd=REPO, env=env)
+        assert r.returncode == 0, r.stderr
+        shots.append(cv2.imread(str(out)))
+    assert np.array_equal(shots[0], shots[1])
+    assert shots[0].std() > 5  # a real picture, with its noise
