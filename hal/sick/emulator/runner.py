@@ -71,6 +71,25 @@ class _Out:
     scan: int | None = None
 
 
+@dataclass
+class _State:
+    """The line between requests: what is being sent, what waits, where the mirror is."""
+
+    next_scan: float
+    parser: StreamParser = field(
+        default_factory=lambda: StreamParser(replies=False, report_bad_frames=True))
+    queue: deque[_Out] = field(default_factory=deque)
+    cur: _Out | None = None
+    cur_start: float = 0.0
+    cur_off: int = 0
+    line_free_at: float = 0.0  # ideal time the last byte of the previous output left
+    last_rx: float = 0.0
+    scan_index: int = 0  # every rotation, sent or not
+    last_sent_scan: int = -(10**9)
+    stream_free_at: float = 0.0  # ideal end of the last scan put on the line
+    stream_on: bool = False
+
+
 class Emulator:
     """Run with `start()`/`stop()` (a thread) or `run(stop_event)` (blocking)."""
 
@@ -127,130 +146,137 @@ class Emulator:
     # -- the loop --------------------------------------------------------------------------
     def _loop(self) -> None:
         assert self.link is not None
-        link, dev = self.link, self.device
-        parser = StreamParser(replies=False, report_bad_frames=True)
-        queue: deque[_Out] = deque()
-        cur: _Out | None = None
-        cur_start = cur_off = 0.0
-        line_free_at = 0.0  # ideal time the last byte of the previous output left
-        last_rx = 0.0
-        next_scan = time.monotonic() + SCAN_PERIOD_S
-        scan_index = 0
-        last_sent_scan = -(10**9)
-        stream_free_at = 0.0  # ideal end of the last scan put on the line
-        stream_on = False
+        st = _State(next_scan=time.monotonic() + SCAN_PERIOD_S)
         # the power-on message (7.3.2); a host that opens the port later flushes it
-        queue.append(_Out(time.monotonic() + dev.timing.ack_s, dev.power_on_message()))
+        st.queue.append(_Out(time.monotonic() + self.device.timing.ack_s,
+                             self.device.power_on_message()))
         while not self._stop.is_set():
             now = time.monotonic()
             if self._power_cycle.is_set():
                 self._power_cycle.clear()
-                with self._lock:
-                    dev.baud, dev.operating_mode = POWER_ON_BAUD, cmd.MODE_ON_REQUEST
-                cur, stream_on = None, False
-                queue.clear()
-                parser.clear()
-                queue.append(_Out(now + dev.timing.reset_s, dev.power_on_message()))
-            # -- receive
-            if cur is not None or queue:
-                timeout = PACE_S
-            else:
-                timeout = max(0.0, min(next_scan - now, 0.01))
-            ready, _, _ = select.select([link.master], [], [], timeout)
+                self._switch_off_and_on(st, now)
+            busy = st.cur is not None or bool(st.queue)
+            timeout = PACE_S if busy else max(0.0, min(st.next_scan - now, 0.01))
+            ready, _, _ = select.select([self.link.master], [], [], timeout)
             now = time.monotonic()
-            host_baud = link.host_baud()  # after the wait: the host may just have changed it
+            host_baud = self.link.host_baud()  # after the wait: the host may have changed it
             if ready:
-                try:
-                    data = os.read(link.master, 4096)
-                except BlockingIOError:
-                    data = b""
-                except OSError:
-                    data = b""
-                if data:
-                    if host_baud != dev.baud:
-                        self.stats.garbled_rx += len(data)
-                        data = self.rng.integers(0, 256, len(data), dtype=np.uint8).tobytes()
-                    if parser.pending and now - last_rx > HOST_GAP_MAX_S:
-                        parser.expire()
-                    last_rx = now
-                    for ev in parser.feed(data):
-                        if not isinstance(ev, Telegram | BadFrame):
-                            continue
-                        if (isinstance(ev, Telegram) and self.faults.request_crc
-                                and self.rng.random() < self.faults.request_crc):
-                            ev = BadFrame(ev.address)  # damaged on the line
-                        self.stats.rx_log.append((now, isinstance(ev, BadFrame)))
-                        with self._lock:
-                            if isinstance(ev, BadFrame):
-                                self.stats.bad_frames += 1
-                                reaction = dev.on_bad_frame(ev.address)
-                            else:
-                                self.stats.requests += 1
-                                reaction = dev.on_request(ev)
-                        if ev.address not in (0, dev.address):
-                            continue
-                        # a request interrupts all transmission (4.3)
-                        if cur is not None:
-                            self.stats.aborted += 1
-                            cur = None
-                            line_free_at = now
-                        stream_free_at = now
-                        queue.clear()
-                        if reaction.stream is False:
-                            stream_on = False
-                        for i, send in enumerate(reaction.sends):
-                            last = i == len(reaction.sends) - 1
-                            queue.append(_Out(now + send.delay_s, send.data,
-                                              reaction if last else None))
-                        if reaction.single_scan:
-                            ranges, refl = self.source(scan_index & 0xFF)
-                            with self._lock:
-                                frame = dev.scan_telegram(scan_index & 0xFF, ranges, refl,
-                                                          reaction.single_scan)
-                            queue.append(_Out(now + dev.timing.reply_s, frame))
-            # -- the mirror turns
-            while now >= next_scan:
-                scan_index += 1
-                tick = next_scan
-                next_scan += SCAN_PERIOD_S
-                stride = scan_stride(dev.baud)
-                # Busy by the ideal schedule of the stream, so a late loop (a busy host)
-                # does not lose a scan the real device would have sent.
-                replying = (cur is not None and cur.scan is None) or any(
-                    o.scan is None for o in queue)
-                if (stream_on and dev.streaming and not replying and stream_free_at <= tick
-                        and scan_index - last_sent_scan >= stride):
-                    last_sent_scan = scan_index
-                    out = self._scan_out(tick, scan_index & 0xFF)
-                    stream_free_at = tick + len(out.data) * byte_time(dev.baud)
-                    queue.append(out)
-            # -- transmit
-            if self._held:
-                self._write(b"")
-            if cur is None and queue and queue[0].not_before <= now:
-                cur = queue.popleft()
-                cur_start = max(cur.not_before, line_free_at)
-                cur_off = 0
-            if cur is not None:
-                byte_s = byte_time(dev.baud)
-                due = min(len(cur.data), int((now - cur_start) / byte_s))
-                if due > cur_off:
-                    chunk = cur.data[int(cur_off):due]
-                    if host_baud != dev.baud:
-                        chunk = self.rng.integers(0, 256, len(chunk), dtype=np.uint8).tobytes()
-                    self._write(chunk)
-                    cur_off = due
-                if cur_off >= len(cur.data):
-                    line_free_at = cur_start + len(cur.data) * byte_s
-                    if cur.scan is not None and self.record_last_bytes:
-                        self.stats.last_bytes.append((cur.scan, time.monotonic_ns()))
-                    if cur.reaction is not None:
-                        if cur.reaction.new_baud:
-                            dev.baud = cur.reaction.new_baud
-                        if cur.reaction.stream:
-                            stream_on = True
-                            next_scan = time.monotonic() + SCAN_PERIOD_S
-                    cur = None
+                self._receive(st, now, host_baud)
+            self._turn_mirror(st, now)
+            self._transmit(st, now, host_baud)
+
+    def _switch_off_and_on(self, st: _State, now: float) -> None:
+        dev = self.device
+        with self._lock:
+            dev.baud, dev.operating_mode = POWER_ON_BAUD, cmd.MODE_ON_REQUEST
+        st.cur, st.stream_on = None, False
+        st.queue.clear()
+        st.parser.clear()
+        st.queue.append(_Out(now + dev.timing.reset_s, dev.power_on_message()))
+
+    def _receive(self, st: _State, now: float, host_baud: int) -> None:
+        assert self.link is not None
+        try:
+            data = os.read(self.link.master, 4096)
+        except OSError:  # BlockingIOError included: nothing after all
+            return
+        if not data:
+            return
+        if host_baud != self.device.baud:
+            self.stats.garbled_rx += len(data)
+            data = self.rng.integers(0, 256, len(data), dtype=np.uint8).tobytes()
+        if st.parser.pending and now - st.last_rx > HOST_GAP_MAX_S:
+            st.parser.expire()  # the device drops a request with a long pause inside (4.3)
+        st.last_rx = now
+        for ev in st.parser.feed(data):
+            if isinstance(ev, Telegram | BadFrame):
+                self._react(st, ev, now)
+
+    def _react(self, st: _State, ev: Telegram | BadFrame, now: float) -> None:
+        dev = self.device
+        if (isinstance(ev, Telegram) and self.faults.request_crc
+                and self.rng.random() < self.faults.request_crc):
+            ev = BadFrame(ev.address)  # damaged on the line
+        self.stats.rx_log.append((now, isinstance(ev, BadFrame)))
+        with self._lock:
+            if isinstance(ev, BadFrame):
+                self.stats.bad_frames += 1
+                reaction = dev.on_bad_frame(ev.address)
+            else:
+                self.stats.requests += 1
+                reaction = dev.on_request(ev)
+        if ev.address not in (0, dev.address):
+            return
+        # a request interrupts all transmission (4.3)
+        if st.cur is not None:
+            self.stats.aborted += 1
+            st.cur = None
+            st.line_free_at = now
+        st.stream_free_at = now
+        st.queue.clear()
+        if reaction.stream is False:
+            st.stream_on = False
+        for i, send in enumerate(reaction.sends):
+            last = i == len(reaction.sends) - 1
+            st.queue.append(_Out(now + send.delay_s, send.data, reaction if last else None))
+        if reaction.single_scan:
+            index = st.scan_index & 0xFF
+            ranges, refl = self.source(index)
+            with self._lock:
+                frame = dev.scan_telegram(index, ranges, refl, reaction.single_scan)
+            st.queue.append(_Out(now + dev.timing.reply_s, frame))
+
+    def _turn_mirror(self, st: _State, now: float) -> None:
+        """Every 13.32 ms a scan is complete; stream it if the line is free and the baud
+        rate's stride (Table 10-17) allows."""
+        dev = self.device
+        while now >= st.next_scan:
+            st.scan_index += 1
+            tick = st.next_scan
+            st.next_scan += SCAN_PERIOD_S
+            # Busy by the ideal schedule of the stream, so a late loop (a busy host) does
+            # not lose a scan the real device would have sent.
+            replying = (st.cur is not None and st.cur.scan is None) or any(
+                o.scan is None for o in st.queue)
+            if (st.stream_on and dev.streaming and not replying and st.stream_free_at <= tick
+                    and st.scan_index - st.last_sent_scan >= scan_stride(dev.baud)):
+                st.last_sent_scan = st.scan_index
+                out = self._scan_out(tick, st.scan_index & 0xFF)
+                st.stream_free_at = tick + len(out.data) * byte_time(dev.baud)
+                st.queue.append(out)
+
+    def _transmit(self, st: _State, now: float, host_baud: int) -> None:
+        """Release the bytes whose 10 bit times have passed since their telegram began."""
+        dev = self.device
+        if self._held:
+            self._write(b"")
+        if st.cur is None and st.queue and st.queue[0].not_before <= now:
+            st.cur = st.queue.popleft()
+            st.cur_start = max(st.cur.not_before, st.line_free_at)
+            st.cur_off = 0
+        cur = st.cur
+        if cur is None:
+            return
+        byte_s = byte_time(dev.baud)
+        due = min(len(cur.data), int((now - st.cur_start) / byte_s))
+        if due > st.cur_off:
+            chunk = cur.data[st.cur_off:due]
+            if host_baud != dev.baud:
+                chunk = self.rng.integers(0, 256, len(chunk), dtype=np.uint8).tobytes()
+            self._write(chunk)
+            st.cur_off = due
+        if st.cur_off < len(cur.data):
+            return
+        st.line_free_at = st.cur_start + len(cur.data) * byte_s
+        if cur.scan is not None and self.record_last_bytes:
+            self.stats.last_bytes.append((cur.scan, time.monotonic_ns()))
+        if cur.reaction is not None:
+            if cur.reaction.new_baud:
+                dev.baud = cur.reaction.new_baud
+            if cur.reaction.stream:
+                st.stream_on = True
+                st.next_scan = time.monotonic() + SCAN_PERIOD_S
+        st.cur = None
 
     def _scan_out(self, tick: float, index: int) -> _Out:
         ranges, refl = self.source(index)
