@@ -42,14 +42,14 @@ def _edge_crossing(row: np.ndarray, i0: float, ramp: float, road: float, paint: 
     return min(hits, key=lambda x: abs(x - i0)) if hits else None
 
 
-@pytest.mark.parametrize("preset", PAINTED)
-def test_paint_edges_land_on_projected_lines(tmp_path: Path, preset: str) -> None:
-    world = straight_world(tmp_path, preset, start={"s": 10.0}, lighting={"shadow_depth": 0.0})
-    ground = GroundBuilder(world, textured=False).build()
+def _edge_errors(world, ground, known_levels: bool) -> np.ndarray:
+    """Measured minus projected column of every paint edge row 5-30 m ahead, in the three
+    forward cameras. `known_levels`: flat-shaded ground, the road and paint grey levels are
+    the surfaces' colours; otherwise they are read beside the edge and at the stripe centre."""
     lines = paint_lines(world)
-    assert lines, f"{preset} has paint"
+    assert lines, "this preset has paint"
     pose = world.start_pose()
-    road = _gray(world.lanes[world.pieces[0].lane].preset.road.color)  # flat colours: levels are known
+    road_known = _gray(world.lanes[world.pieces[0].lane].preset.road.color)
     errors: list[float] = []
     for cam_id in FRONT:
         rig = cameras(world.scenario)[cam_id]
@@ -67,11 +67,11 @@ def test_paint_edges_land_on_projected_lines(tmp_path: Path, preset: str) -> Non
                     continue
                 ij = r.calibration.ground_to_image(edge[keep])
                 centre = r.calibration.ground_to_image(_to_vehicle(line.points, pose)[keep])
+                # Pixels per ground cell across the line here: how wide the edge's ramp is.
+                shifted = r.calibration.ground_to_image(edge[keep] + np.array([ground.geometry.res, 0.0]))
                 ok = np.all(np.isfinite(ij), axis=1) & (ij[:, 0] > 10) & (ij[:, 0] < 630)
                 if ok.sum() < 2:
                     continue
-                # Pixels per ground cell across the line here: how wide the edge's ramp is.
-                shifted = r.calibration.ground_to_image(edge[keep] + np.array([ground.geometry.res, 0.0]))
                 cell_px = np.abs(shifted[:, 0] - ij[:, 0])[ok]
                 ij, centre = ij[ok], centre[ok]
                 order = np.argsort(ij[:, 1])
@@ -79,17 +79,43 @@ def test_paint_edges_land_on_projected_lines(tmp_path: Path, preset: str) -> Non
                 for j in js:
                     i_pred = float(np.interp(j, ij[order, 1], ij[order, 0]))
                     i_mid = float(np.interp(j, centre[order, 1], centre[order, 0]))
-                    width_px = 2 * abs(i_mid - i_pred)
                     ramp = float(np.interp(j, ij[order, 1], cell_px[order]))
-                    if width_px < 2 * ramp:  # the two edges' ramps would overlap
+                    if abs(i_mid - i_pred) < ramp:  # the two edges' ramps would overlap
                         continue
-                    got = _edge_crossing(gray[j], i_pred, ramp, road, _gray(line.surface.color))
+                    if known_levels:
+                        road, paint = road_known, _gray(line.surface.color)
+                    else:
+                        out = int(np.sign(i_pred - i_mid))
+                        c, k0 = int(round(i_pred)), int(np.ceil(ramp)) + 2
+                        idx = [c + out * k for k in range(k0, k0 + 4)]
+                        if min(idx) < 0 or max(idx) >= gray.shape[1]:
+                            continue
+                        road, paint = float(np.median(gray[j, idx])), float(gray[j, int(round(i_mid))])
+                    got = _edge_crossing(gray[j], i_pred, ramp, road, paint)
                     if got is not None:
                         errors.append(got - i_pred)
-    errors_a = np.abs(np.asarray(errors))
-    assert len(errors_a) > 60, f"too few edge measurements ({len(errors_a)})"
-    print(f"{preset}: {len(errors_a)} edges, median {np.median(errors_a):.3f} px, max {errors_a.max():.3f} px")
-    assert errors_a.max() < 1.0, f"{preset}: worst paint edge {errors_a.max():.2f} px off, median {np.median(errors_a):.2f}"
+    return np.abs(np.asarray(errors))
+
+
+@pytest.mark.parametrize("preset", PAINTED)
+def test_paint_edges_land_on_projected_lines(tmp_path: Path, preset: str) -> None:
+    """Flat-shaded ground: the geometry alone, to a fraction of a pixel."""
+    world = straight_world(tmp_path, preset, start={"s": 10.0}, lighting={"shadow_depth": 0.0})
+    errors = _edge_errors(world, GroundBuilder(world, textured=False).build(), known_levels=True)
+    print(f"{preset}: {len(errors)} edges, median {np.median(errors):.3f} px, max {errors.max():.3f} px")
+    assert len(errors) > 60, f"too few edge measurements ({len(errors)})"
+    assert errors.max() < 1.0, f"{preset}: worst paint edge {errors.max():.2f} px off"
+
+
+@pytest.mark.parametrize("preset", PAINTED)
+def test_textured_paint_edges_stay_on_the_lines(tmp_path: Path, preset: str) -> None:
+    """With the preset's texture the grain jitters each edge by up to about 1 cm; the edges
+    still sit on the lines (measured median ~0.37 px, 95th percentile ~1.1 px)."""
+    world = straight_world(tmp_path, preset, start={"s": 10.0}, lighting={"shadow_depth": 0.0})
+    errors = _edge_errors(world, GroundBuilder(world).build(), known_levels=False)
+    print(f"{preset} textured: median {np.median(errors):.3f} px, p95 {np.percentile(errors, 95):.3f} px")
+    assert len(errors) > 60
+    assert np.median(errors) < 0.6 and np.percentile(errors, 95) < 1.6
 
 
 @pytest.mark.parametrize("preset", PAINTED)
