@@ -31,6 +31,7 @@ RANGE_NOISE = 0.01  # m, 1 sigma
 FACE_REFLECTIVITY = 110
 SAMPLES = 12
 BISECT = 12
+NEAR_SEGMENTS = 6  # segments kept per beam while bisecting (0.5 m chords: 3 m of edge)
 
 
 @dataclass
@@ -111,9 +112,13 @@ class LidarSim:
             lo = ts[np.arange(len(hard)), np.maximum(first - 1, 0)]
             hi = ts[np.arange(len(hard)), first]
             at_start = first == 0  # already touching at the top: hit there
+            # Bisect with only the few segments nearest each bracket (the road's edge there).
+            mid_pts = o[None, :2] + (0.5 * (lo + hi))[:, None] * d[hard, :2]
+            near = patch.nearest(mid_pts, NEAR_SEGMENTS)
             for _ in range(BISECT):
                 mid = 0.5 * (lo + hi)
-                gm = g(mid, hard)
+                p = o[None, :] + mid[:, None] * d[hard]
+                gm = p[:, 2] - self.heights(patch.distance_among(p[:, :2], near))
                 lo = np.where(gm > 0, mid, lo)
                 hi = np.where(gm > 0, hi, mid)
             t_hit[~simple] = np.where(at_start, a, hi)

@@ -236,17 +236,40 @@ class RoadPatch:
     ha: NDArray[np.float64]
     hb: NDArray[np.float64]
 
-    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    def distances(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n, m) signed distance of each point to the road of each segment."""
         pts = np.asarray(points, float).reshape(-1, 2)
-        if len(self.a) == 0:
-            return np.full(len(pts), np.inf)
         ab = self.b - self.a
         l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
         rel = pts[:, None, :] - self.a[None, :, :]
         t = np.clip(np.einsum("kij,ij->ki", rel, ab) / l2, 0.0, 1.0)
         dx = rel[..., 0] - t * ab[:, 0]
         dy = rel[..., 1] - t * ab[:, 1]
-        d = np.sqrt(dx * dx + dy * dy) - (self.ha + t * (self.hb - self.ha))
+        return np.sqrt(dx * dx + dy * dy) - (self.ha + t * (self.hb - self.ha))
+
+    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        pts = np.asarray(points, float).reshape(-1, 2)
+        if len(self.a) == 0:
+            return np.full(len(pts), np.inf)
+        return self.distances(pts).min(axis=1)
+
+    def nearest(self, points: NDArray[np.float64], k: int) -> NDArray[np.intp]:
+        """(n, k) indices of the k segments giving each point its smallest distances."""
+        d = self.distances(points)
+        k = min(k, d.shape[1])
+        return np.argpartition(d, k - 1, axis=1)[:, :k]
+
+    def distance_among(self, points: NDArray[np.float64], idx: NDArray[np.intp]) -> NDArray[np.float64]:
+        """Signed distance of point i using only segments idx[i] (a few near it: cheap)."""
+        pts = np.asarray(points, float).reshape(-1, 2)
+        a, b = self.a[idx], self.b[idx]  # (n, k, 2)
+        ab = b - a
+        l2 = np.maximum((ab * ab).sum(axis=2), 1e-18)
+        rel = pts[:, None, :] - a
+        t = np.clip((rel * ab).sum(axis=2) / l2, 0.0, 1.0)
+        dx = rel[..., 0] - t * ab[..., 0]
+        dy = rel[..., 1] - t * ab[..., 1]
+        d = np.sqrt(dx * dx + dy * dy) - (self.ha[idx] + t * (self.hb[idx] - self.ha[idx]))
         return d.min(axis=1)
 
 
