@@ -2,24 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 from modules.detect_common.synthetic import dexter_camera, road_lidar
 from modules.lanegeom import save_calibration
-from tests.conftest import free_port
-from topics.bus import Bus, BusConfig
-
-
-@pytest.fixture
-def hub() -> Iterator[tuple[Bus, str]]:
-    """A bus session listening on a free loopback port; module processes connect to it."""
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    bus = Bus(BusConfig(listen=[ep]))
-    yield bus, ep
-    bus.close()
 
 
 @pytest.fixture
