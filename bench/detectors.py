@@ -2,7 +2,8 @@
 
 Time per 640x480 frame of each camera detector, and of all camera detectors of one cycle of
 the five-camera rig (Edge Crawler on the three front cameras; Rake Edge, Color Roadbed and
-Texture on the centre one; Side Camera on both side cameras), on one core
+Texture on the centre one; Side Camera on both side cameras; `cycle_ec_center` is the same
+with the Edge Crawler on the centre camera only), on one core
 (cv2.setNumThreads(1)). Every figure is also given as a ratio to `cv2.Canny` on the same
 frames, measured interleaved in the same run. Goal: one rig cycle under 40 ms. The LIDAR
 detector is timed per scan against `np.sort` of the scan's ranges (a trivial per-scan cost).
@@ -85,7 +86,7 @@ def bench_set(front: list[np.ndarray], fcal: CameraCalibration, side: list[np.nd
     for fn in [*dets.values(), canny]:  # warm up (ground tables, caches)
         fn(front[0], fcal, None)
     side_det(side[0], scal, None)
-    samples: dict[str, list[float]] = {k: [] for k in [*dets, "side_camera", "canny", "cycle"]}
+    samples: dict[str, list[float]] = {k: [] for k in [*dets, "side_camera", "canny", "cycle", "cycle_ec_center"]}
     for _ in range(rounds):
         # Interleaved: the baseline runs between the detectors, so load changes hit both.
         samples["canny"].append(time_per_frame(canny, front, fcal))
@@ -103,11 +104,22 @@ def bench_set(front: list[np.ndarray], fcal: CameraCalibration, side: list[np.nd
             for _cam in range(2):
                 side_det(simg, scal, None)
         samples["cycle"].append((time.perf_counter() - t0) / len(front))
+        # The same rig with the Edge Crawler on the centre camera only (the thesis does not say
+        # which cameras it ran on).
+        t0 = time.perf_counter()
+        for k in range(len(front)):
+            img, simg = front[k], side[k % len(side)]
+            for name in ("edge_crawler", "rake_edge", "color_roadbed", "texture_road"):
+                dets[name](img, fcal, None)
+            for _cam in range(2):
+                side_det(simg, scal, None)
+        samples["cycle_ec_center"].append((time.perf_counter() - t0) / len(front))
     med = {k: float(np.median(v)) for k, v in samples.items()}
     base = med["canny"]
     out = {k: {"ms": round(v * 1e3, 3), "vs_canny": round(v / base, 2)} for k, v in med.items() if k != "canny"}
     out["canny_ms"] = round(base * 1e3, 3)
     out["cycle_under_40ms"] = med["cycle"] * 1e3 < 40.0
+    out["cycle_ec_center_under_40ms"] = med["cycle_ec_center"] * 1e3 < 40.0
     return out
 
 
