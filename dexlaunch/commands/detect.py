@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 HELP = """\
 Run one road detection module of thesis sections 6 and 7 on recorded data and print what it
@@ -114,7 +116,7 @@ class InputError(ValueError):
     """An input that cannot be read; the message names the file."""
 
 
-def _camera_frames(path: Path, camera: str):
+def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
     """(name, stamp ns, BGR image) of every frame of an image, folder, video or log."""
     import cv2
 
@@ -148,7 +150,7 @@ def _camera_frames(path: Path, camera: str):
             cap.release()
 
 
-def _log_frames(path: Path, camera: str):
+def _log_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
     from logs.reader import LogOpenError, LogReader
     from modules.detect_common.frame import frame_to_bgr
     from topics.codec import decode
@@ -168,7 +170,7 @@ def _log_frames(path: Path, camera: str):
             yield f"{frame.camera_id}_{frame.sequence:06d}", frame.stamp, frame_to_bgr(frame)
 
 
-def _lidar_frames(path: Path, lidar: str):
+def _lidar_frames(path: Path, lidar: str) -> Iterator[tuple[str, int, Any]]:
     """(name, stamp, (scan, motion since the last scan)) of a log's LIDAR scans; the motion is
     dead-reckoned from the newest physical state (speed, yaw rate) before each scan."""
     if path.suffix.lower() != ".mcap":
@@ -200,7 +202,7 @@ def _lidar_frames(path: Path, lidar: str):
             yield f"{lidar}_{scan.scan_index:06d}", scan.stamp, (scan, motion)
 
 
-def _one(args: argparse.Namespace, core, cal, ctx, name: str, stamp: int, data) -> None:
+def _one(args: argparse.Namespace, core: Any, cal: Any, ctx: Any, name: str, stamp: int, data: Any) -> None:
     import time
 
     t0 = time.perf_counter()

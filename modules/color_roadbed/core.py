@@ -131,7 +131,8 @@ class ColorRoadbed:
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
         return det
 
-    def _rows(self, view: ScaledView, h: int, centre: np.ndarray, width_m: float):
+    def _rows(self, view: ScaledView, h: int, centre: np.ndarray,
+              width_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rows with ground between near and far, the road centre's column and the window width."""
         jj = np.arange(h)
         cols = np.full(h, view.cal.size[0] * view.sx / 2)

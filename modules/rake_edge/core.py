@@ -108,7 +108,8 @@ class RakeEdge:
         self.last = fits
         return det
 
-    def _rows_and_scale(self, view: ScaledView, cal: CameraCalibration, size: tuple[int, int]):
+    def _rows_and_scale(self, view: ScaledView, cal: CameraCalibration,
+                        size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
         """The rake rows and the working pixels per lateral metre on each, computed once per
         calibration and image size (they depend on nothing else)."""
         g = self._geometry

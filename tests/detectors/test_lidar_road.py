@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from modules.detect_common.drive import scene_lidar
+from modules.detect_common.result import Detection
 from modules.detect_common.synthetic import LidarRoad as World
 from modules.detect_common.synthetic import lidar_scan, road_lidar
 from modules.lidar_road import LidarRoad, LidarRoadParams
@@ -14,7 +15,7 @@ from topics.messages.lines import LineKind, LinePosition
 CAL = road_lidar()
 
 
-def drive(core: LidarRoad, world: World, scans: int, speed: float = 10.0, yaw_rate: float = 0.0):
+def drive(core: LidarRoad, world: World, scans: int, speed: float = 10.0, yaw_rate: float = 0.0) -> Detection:
     rng = np.random.default_rng(3)
     for _ in range(scans):
         core.add(lidar_scan(world, CAL, rng), CAL, motion_between(speed, yaw_rate, 1 / 75))

@@ -10,6 +10,7 @@ import pytest
 from modules.detect_common.evaluate import found_lines, lateral_errors
 from modules.detect_common.overlay import draw_overlay
 from modules.edge_crawler import EdgeCrawler, EdgeCrawlerParams
+from modules.lanegeom import CameraCalibration
 from modules.rake_edge import RakeEdge
 from tests.detectors.udacity import IMAGES, STRAIGHT, ego_truth, udacity_calibration
 
@@ -20,7 +21,7 @@ EC_PARAMS = EdgeCrawlerParams(downsample=2, min_length_px=12)
 
 
 @pytest.fixture(scope="module")
-def cal():
+def cal() -> CameraCalibration:
     return udacity_calibration()
 
 
