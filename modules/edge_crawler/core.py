@@ -19,7 +19,7 @@ from modules.detect_common.ground import GroundTable, TableCache, in_range
 from modules.detect_common.result import Detection, Rejected
 from modules.edge_crawler.breakup import break_up, thin_centreline
 from modules.edge_crawler.curves import Curve, extract_curves
-from modules.edge_crawler.localfit import fit_x_of_y
+from modules.edge_crawler.localfit import batch_fit_x_of_y
 from modules.lanegeom import CameraCalibration, Fit, stack_coeffs
 from modules.lanegeom.difference import difference_matrix, fit_difference
 from topics.messages.lines import LineKind, RoadContext
@@ -110,6 +110,7 @@ class EdgeCrawler:
         predicted = predicted_fits(ctx)
         straight = is_straight(ctx)
         fits: list[Fit] = []
+        segments: list[tuple[np.ndarray, Curve]] = []
         for cv in curves:
             full = view.to_full(cv.pixels)
             det.curves.append(full)
@@ -131,46 +132,52 @@ class EdgeCrawler:
                 k, dropped = break_up(run, p.breakup_mse, p.breakup_chord, p.min_length_px)
                 kept += k
                 det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
-            for seg in kept:
-                fit = self._fit_segment(seg, table, cv, straight, det)
-                if fit is None:
-                    continue
-                if predicted and self._expectation_error(fit, predicted) > p.expect_cutoff:
-                    det.rejected.append(Rejected("expectation", view.to_full(seg), fit))
-                    continue
-                fits.append(fit)
+            segments += [(seg, cv) for seg in kept]
+        for seg, fit in zip(segments, self._fit_segments(segments, table, straight, det), strict=True):
+            if fit is None:
+                continue
+            if predicted and self._expectation_error(fit, predicted) > p.expect_cutoff:
+                det.rejected.append(Rejected("expectation", view.to_full(seg[0]), fit))
+                continue
+            fits.append(fit)
         det.fits = self._dedupe(fits)
         return det
 
-    def _fit_segment(self, seg: np.ndarray, table: GroundTable, cv: Curve, straight: bool,
-                     det: Detection) -> Fit | None:
-        """7.2.3 and 7.3: local fit, mse cutoff, confidence, valid length."""
+    def _fit_segments(self, segments: list[tuple[np.ndarray, Curve]], table: GroundTable, straight: bool,
+                      det: Detection) -> list[Fit | None]:
+        """7.2.3 and 7.3 for every segment at once: local fit, mse cutoff, confidence, valid
+        length. Segments are in-range runs, so every pixel has ground coordinates."""
         p = self.p
-        full = table.view.to_full(seg)
-        xy = table.lookup(seg)
-        ok = in_range(xy, p.near, p.far, p.half_width)
-        pts = xy[ok]
-        ends = pts[[0, -1]] if len(pts) else pts
-        length = float(np.hypot(*(ends[1] - ends[0]))) if len(pts) >= 3 else 0.0
-        order = 1 if straight or length < p.short_length else 2
-        solved = fit_x_of_y(pts[:, 0], pts[:, 1], order) if len(pts) >= 3 else None
-        if solved is None:  # off the ground, or across the road (no spread in y)
-            det.rejected.append(Rejected("range", full))
-            return None
-        coeffs, mse = solved
-        start = float(pts[:, 1].min())
-        # 7.3: the valid length is the distance to the farther endpoint (the farthest point
-        # of a closed curve, whose endpoints coincide).
-        valid = float(pts[:, 1].max()) if cv.closed else float(ends[:, 1].max())
-        span = float(np.ptp(pts[:, 1]))
-        conf = (p.w_strength * cv.strength + p.w_length * min(1.0, span / p.length_norm)
-                - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
-        fit = Fit(a=float(coeffs[0]), b=float(coeffs[1]), c=float(coeffs[2]), valid_length=valid, start=start,
-                  strength=float(np.clip(conf, 0.0, 1.0)), sources=frozenset({p.name}), kind=LineKind.EDGE)
-        if mse > p.fit_mse:
-            det.rejected.append(Rejected("fit_mse", full, fit))
-            return None
-        return fit
+        if not segments:
+            return []
+        xys = [table.lookup(seg) for seg, _ in segments]
+        first = np.array([xy[0] for xy in xys])
+        last = np.array([xy[-1] for xy in xys])
+        length = np.hypot(*(last - first).T)
+        orders = np.where(straight | (length < p.short_length), 1, 2)
+        coeffs, mse, ok = batch_fit_x_of_y(xys, orders)
+        out: list[Fit | None] = []
+        for k, ((seg, cv), xy) in enumerate(zip(segments, xys, strict=True)):
+            if len(xy) < 3 or not ok[k]:  # across the road: no spread in y
+                det.rejected.append(Rejected("range", table.view.to_full(seg)))
+                out.append(None)
+                continue
+            y = xy[:, 1]
+            start, far = float(y.min()), float(y.max())
+            # 7.3: the valid length is the distance to the farther endpoint (the farthest point
+            # of a closed curve, whose endpoints coincide).
+            valid = far if cv.closed else max(float(first[k, 1]), float(last[k, 1]))
+            conf = (p.w_strength * cv.strength + p.w_length * min(1.0, (far - start) / p.length_norm)
+                    - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
+            a, b, c = coeffs[k]
+            fit = Fit(a=float(a), b=float(b), c=float(c), valid_length=valid, start=start,
+                      strength=float(np.clip(conf, 0.0, 1.0)), sources=frozenset({p.name}), kind=LineKind.EDGE)
+            if mse[k] > p.fit_mse:
+                det.rejected.append(Rejected("fit_mse", table.view.to_full(seg), fit))
+                out.append(None)
+                continue
+            out.append(fit)
+        return out
 
     def _expectation_error(self, fit: Fit, predicted: list[Fit]) -> float:
         """7.2.4: the smallest A1 difference to a predicted line, out to `expect_distance`."""

@@ -60,3 +60,42 @@ def fit_x_of_y(x: np.ndarray, y: np.ndarray, order: int) -> tuple[np.ndarray, fl
     b = big_b / half - 2.0 * big_a * mid / half**2
     c = big_c - big_b * mid / half + big_a * mid**2 / half**2
     return np.array([a, b, c]), sse / len(x)
+
+
+def batch_fit_x_of_y(xy_list: list[np.ndarray], orders: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`fit_x_of_y` for many point sets at once: ([a, b, c] (n, 3), mse (n,), ok (n,)).
+
+    Moments per set come from one `np.bincount` each, and the small systems are solved batched,
+    so the cost no longer grows with numpy calls per curve.
+    """
+    n = len(xy_list)
+    lens = np.array([len(a) for a in xy_list])
+    ids = np.repeat(np.arange(n), lens)
+    xy = np.concatenate(xy_list) if n else np.zeros((0, 2))
+    x, y = xy[:, 0], xy[:, 1]
+    first = np.r_[0, np.cumsum(lens)[:-1]]
+    ymin, ymax = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
+    mid, half = 0.5 * (ymax + ymin), 0.5 * (ymax - ymin)
+    ok = half >= 0.05
+    t = (y - mid[ids]) / np.where(ok, half, 1.0)[ids]
+    tp = [np.ones_like(t), t, t * t, t * t * t, t * t * t * t]
+    s = [np.bincount(ids, tp[k], n) for k in range(5)]
+    r = [np.bincount(ids, x * tp[k], n) for k in range(3)]
+    vv = np.bincount(ids, x * x, n)
+    sol = np.zeros((n, 3))  # coefficients in t: t^2, t, 1
+    two = orders == 2
+    m3 = np.stack([np.stack([s[4], s[3], s[2]], -1), np.stack([s[3], s[2], s[1]], -1),
+                   np.stack([s[2], s[1], s[0]], -1)], 1)
+    m2 = np.stack([np.stack([s[2], s[1]], -1), np.stack([s[1], s[0]], -1)], 1)
+    ok &= np.where(two, np.abs(np.linalg.det(m3)) > 1e-9, np.abs(np.linalg.det(m2)) > 1e-9)
+    i3, i2 = np.flatnonzero(ok & two), np.flatnonzero(ok & ~two)
+    if i3.size:
+        sol[i3] = np.linalg.solve(m3[i3], np.stack([r[2], r[1], r[0]], -1)[i3][..., None])[..., 0]
+    if i2.size:
+        sol[i2, 1:] = np.linalg.solve(m2[i2], np.stack([r[1], r[0]], -1)[i2][..., None])[..., 0]
+    sse = np.maximum(vv - (sol[:, 0] * r[2] + sol[:, 1] * r[1] + sol[:, 2] * r[0]), 0.0)
+    h = np.where(ok, half, 1.0)
+    a = sol[:, 0] / h**2
+    b = sol[:, 1] / h - 2.0 * sol[:, 0] * mid / h**2
+    c = sol[:, 2] - sol[:, 1] * mid / h + sol[:, 0] * mid**2 / h**2
+    return np.column_stack([a, b, c]), sse / np.maximum(lens, 1), ok

@@ -111,3 +111,22 @@ def test_lean_fit_matches_lanegeom_polyfit() -> None:
         assert np.allclose(coeffs, ref, atol=1e-9)
         assert abs(mse - np.mean((x - np.polyval(ref, y)) ** 2)) < 1e-9
     assert fit_x_of_y(x, np.full_like(y, 7.0), 2) is None  # no spread in y: across the road
+
+
+def test_batch_fit_matches_single_fits() -> None:
+    from modules.edge_crawler.localfit import batch_fit_x_of_y, fit_x_of_y
+
+    rng = np.random.default_rng(1)
+    sets, orders = [], []
+    for k in range(20):
+        y = rng.uniform(5, 5 + rng.uniform(1, 30), rng.integers(3, 40))
+        x = rng.normal(0, 0.01) * y * y + rng.normal(0, 0.2) * y + rng.normal(0, 3) + rng.normal(0, 0.05, y.size)
+        sets.append(np.column_stack([x, y]))
+        orders.append(1 + k % 2)
+    sets.append(np.column_stack([np.arange(5.0), np.full(5, 9.0)]))  # no spread in y
+    orders.append(2)
+    coeffs, mse, ok = batch_fit_x_of_y(sets, np.array(orders))
+    assert ok.tolist() == [True] * 20 + [False]
+    for k in range(20):
+        ref, ref_mse = fit_x_of_y(sets[k][:, 0], sets[k][:, 1], orders[k])
+        assert np.allclose(coeffs[k], ref, atol=1e-7) and abs(mse[k] - ref_mse) < 1e-9
