@@ -116,3 +116,47 @@ def test_lidar_node_finds_curbs_while_driving(hub, lidar_cal_file: Path) -> None
     finally:
         stop(proc)
     assert proc.returncode == 0, proc.stdout.read() if proc.stdout else ""
+
+
+def test_every_camera_node_publishes_its_lines(hub, front_cal_file: Path, tmp_path: Path) -> None:
+    """Edge Crawler, Color Roadbed and Texture on the front camera, Side Camera on side_right,
+    all running at once: each reports on its own topic, stamped with the frame's time."""
+    from modules.detect_common.synthetic import side_camera
+    from modules.lanegeom import save_calibration
+
+    bus, ep = hub
+    side_cal = side_camera(left=False).calibration("side_right")
+    side_file = tmp_path / "side_right.yaml"
+    save_calibration(side_cal, side_file)
+    road = two_lane_road(offset=-1.8, paint=(), margin=0.0)
+    front_img = render(road, GroundGrid(dexter_camera().calibration("front_center")))
+    side_img = render(road, GroundGrid(side_cal))
+    nodes = {
+        "edge_crawler": ("modules.edge_crawler.node:EdgeCrawlerNode", {"calibration": str(front_cal_file)}),
+        "color_roadbed": ("modules.color_roadbed.node:ColorRoadbedNode", {"calibration": str(front_cal_file)}),
+        "texture_road": ("modules.texture_road.node:TextureRoadNode", {"calibration": str(front_cal_file)}),
+        "side_camera": ("modules.side_camera.node:SideCameraNode",
+                        {"calibration": str(side_file), "camera": "side_right"}),
+    }
+    readers = {name: bus.latest(f"dex/detect/{name}/lines", timeout=5.0) for name in nodes}
+    front = bus.publisher("dex/camera/front_center/frame")
+    side = bus.publisher("dex/camera/side_right/frame")
+    procs = [start(ep, entry, name, params) for name, (entry, params) in nodes.items()]
+    seq = [0]
+
+    def tick() -> None:
+        seq[0] += 1
+        for pub, img, cam in ((front, front_img, "front_center"), (side, side_img, "side_right")):
+            pub.put(CameraFrame(stamp=seq[0], camera_id=cam, encoding=PixelEncoding.BGR8, width=640,
+                                height=480, sequence=seq[0], data=img))
+
+    try:
+        assert wait_for(lambda: all(r.get() is not None and r.get().fits for r in readers.values()), 30, tick), \
+            {n: r.get() for n, r in readers.items()}
+        right = readers["side_camera"].get()
+        assert right.camera == "side_right" and [f.position for f in right.fits] == ["right"]
+        assert {f.position for f in readers["color_roadbed"].get().fits} <= {"left_curb", "right_curb"}
+    finally:
+        for proc in procs:
+            stop(proc)
+    assert all(proc.returncode == 0 for proc in procs)
