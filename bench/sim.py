@@ -22,6 +22,8 @@ sys.path.insert(0, str(REPO))
 from hal.sim.camera_backend import sensor_seed  # noqa: E402
 from hal.sim.ground_cache import load_ground  # noqa: E402
 from hal.sim.lidar import LidarSim  # noqa: E402
+from hal.sim.pedestrians import place_pedestrians  # noqa: E402
+from hal.sim.raised import raised_quads  # noqa: E402
 from hal.sim.render import CameraRenderer  # noqa: E402
 from hal.sim.rig import cameras, lidar_calibration  # noqa: E402
 from hal.sim.scenario import load_scenario  # noqa: E402
@@ -66,8 +68,10 @@ def main() -> None:
     remap_s = _best_of(lambda k: cv2.remap(ground.bgr, *coherent[k % 4], cv2.INTER_LINEAR), N)
     remap_random_s = _best_of(lambda k: cv2.remap(ground.bgr, *maps[k % 4], cv2.INTER_LINEAR), N)
     per_camera = {}
+    people, raised = place_pedestrians(world), raised_quads(world)  # as the sim: backend renders
     for cam_id, rig in cameras(sc).items():
-        r = CameraRenderer(rig, ground, sc.lighting, sensor_seed(sc.seeds.sensors, cam_id))
+        r = CameraRenderer(rig, ground, sc.lighting, sensor_seed(sc.seeds.sensors, cam_id),
+                           pedestrians=people, raised=raised)
         r.render(*poses[0], 0)
         per_camera[cam_id] = _best_of(lambda k, r=r: r.render(*poses[k % N], k), N)
     front = per_camera["front_center"]

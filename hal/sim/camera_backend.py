@@ -66,6 +66,7 @@ class SimCamera:
     def __init__(self, spec: CameraSpec) -> None:
         from hal.sim.ground_cache import load_ground
         from hal.sim.pedestrians import place_pedestrians
+        from hal.sim.raised import raised_quads
         from hal.sim.render import CameraRenderer
         from hal.sim.scenario import load_scenario
         from hal.sim.world import World
@@ -87,7 +88,8 @@ class SimCamera:
         self.world, self.opts = world, opts
         self.renderer = CameraRenderer(rigs[spec.target], load_ground(world), world.scenario.lighting,
                                        sensor_seed(world.scenario.seeds.sensors, spec.target),
-                                       noise=opts["noise"], pedestrians=place_pedestrians(world))
+                                       noise=opts["noise"], pedestrians=place_pedestrians(world),
+                                       raised=raised_quads(world))
         self.encoding = PixelEncoding.BGR8 if opts["format"] == "bgr" else PixelEncoding.YUYV
         self.info = CameraInfo(640, 480, opts["fps"], self.encoding,
                                f"simulated {spec.target} in {world.scenario.name}")

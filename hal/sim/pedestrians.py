@@ -44,22 +44,25 @@ def place_pedestrians(world: World) -> list[Pedestrian]:
 
 def draw_pedestrians(img: NDArray[np.uint8], people: list[Pedestrian], project, to_vehicle: NDArray[np.float64]) -> None:
     """Draw the figures in front of the camera, far ones first. `project` maps (n, 3) vehicle
-    points to pixels (PinholeCamera.project); `to_vehicle` is the world -> vehicle 3x3."""
-    feet = [(to_vehicle @ np.r_[p.en, 1.0])[:2] for p in people]
-    order = sorted(range(len(people)), key=lambda k: -float(np.hypot(*feet[k])))
-    for k in order:
-        x, y = feet[k]
-        if y < 1.0 or np.hypot(x, y) > 60.0:
+    points to pixels (PinholeCamera.project, NaN behind the camera); `to_vehicle` is the
+    world -> vehicle 3x3."""
+    if not people:
+        return
+    en = np.array([p.en for p in people])
+    feet = en @ to_vehicle[:2, :2].T + to_vehicle[:2, 2]
+    dist = np.hypot(feet[:, 0], feet[:, 1])
+    sel = np.flatnonzero((dist < 60.0) & (dist > 1.0))
+    if len(sel) == 0:
+        return
+    f = np.column_stack([feet[sel], np.zeros(len(sel))])
+    dx, dz = np.array([WIDTH / 2, 0.0, 0.0]), np.array([0.0, 0.0, HEIGHT * 0.82])
+    head = np.array([0.0, 0.0, HEIGHT - 0.12])
+    pts = np.stack([f - dx, f + dx, f + dx + dz, f - dx + dz, f + head, f + head + [0.12, 0.0, 0.0]], axis=1)
+    ij = project(pts.reshape(-1, 3)).reshape(-1, 6, 2)
+    for m in np.argsort(-dist[sel]):
+        q = ij[m]
+        if not np.all(np.isfinite(q)) or np.abs(q).max() > 1e5:
             continue
-        side = np.array([WIDTH / 2, 0.0, 0.0])
-        base = np.array([x, y, 0.0])
-        top = base + np.array([0.0, 0.0, HEIGHT * 0.82])
-        quad = np.array([base - side, base + side, top + side, top - side])
-        ij = project(quad)
-        if not np.all(np.isfinite(ij)) or np.abs(ij).max() > 1e5:
-            continue
-        cv2.fillConvexPoly(img, np.round(ij).astype(np.int32), people[k].color, cv2.LINE_AA)
-        head = project(np.array([base + np.array([0.0, 0.0, HEIGHT - 0.12])]))[0]
-        radius = abs(project(np.array([base + np.array([0.12, 0.0, HEIGHT - 0.12])]))[0][0] - head[0])
-        if np.all(np.isfinite(head)):
-            cv2.circle(img, (int(head[0]), int(head[1])), max(1, int(radius)), (120, 150, 190), -1, cv2.LINE_AA)
+        cv2.fillConvexPoly(img, np.round(q[:4]).astype(np.int32), people[sel[m]].color, cv2.LINE_AA)
+        radius = max(1, int(abs(q[5, 0] - q[4, 0])))
+        cv2.circle(img, (int(q[4, 0]), int(q[4, 1])), radius, (120, 150, 190), -1, cv2.LINE_AA)

@@ -11,6 +11,7 @@ from hal.sim.camera_backend import sensor_seed
 from hal.sim.ground_cache import load_ground
 from hal.sim.lidar import LidarSim
 from hal.sim.pedestrians import place_pedestrians
+from hal.sim.raised import raised_quads
 from hal.sim.render import CameraRenderer
 from hal.sim.rig import cameras, lidar_calibration
 from hal.sim.world import World
@@ -28,12 +29,12 @@ def render_preview(world: World, at: float, only: str | None = None) -> NDArray[
         if only not in rigs:
             raise KeyError(f"unknown camera {only!r}; known: {', '.join(rigs)}")
         return CameraRenderer(rigs[only], ground, sc.lighting, sensor_seed(sc.seeds.sensors, only),
-                              pedestrians=place_pedestrians(world)).render(p[0], p[1], h, 0)[0]
-    people = place_pedestrians(world)
+                              pedestrians=place_pedestrians(world), raised=raised_quads(world)).render(p[0], p[1], h, 0)[0]
+    people, raised = place_pedestrians(world), raised_quads(world)
     tiles = []
     for cam_id in ORDER:
         img = CameraRenderer(rigs[cam_id], ground, sc.lighting, sensor_seed(sc.seeds.sensors, cam_id),
-                             pedestrians=people).render(p[0], p[1], h, 0)[0]
+                             pedestrians=people, raised=raised).render(p[0], p[1], h, 0)[0]
         cv2.putText(img, cam_id, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 255, 255), 2, cv2.LINE_AA)
         tiles.append(img)
     tiles.append(_lidar_view(world, ground, p, h))

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from hal.sim.ground import GroundRaster
 from hal.sim.pedestrians import Pedestrian, draw_pedestrians
+from hal.sim.raised import Raised, draw_raised
 from hal.sim.rig import CameraRig, pinhole
 from hal.sim.scenario import Lighting
 from modules.lanegeom import CameraCalibration
@@ -47,6 +48,7 @@ class CameraRenderer:
     auto_exposure: bool = True
     noise: bool = True
     pedestrians: list[Pedestrian] = field(default_factory=list)
+    raised: Raised | None = None  # curbs and barriers (hal.sim.raised), drawn over the ground
     calibration: CameraCalibration = field(init=False)
     _gain: float | None = field(default=None, init=False)
 
@@ -120,9 +122,13 @@ class CameraRenderer:
         img = cv2.warpPerspective(self.ground.bgr, m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                   borderMode=cv2.BORDER_CONSTANT, borderValue=self.ground.far_color)
         cv2.copyTo(self.sky_for(heading), self.sky_mask, img)
-        if self.pedestrians:
+        if self.raised is not None or self.pedestrians:
             to_vehicle = np.linalg.inv(vehicle_to_world(east, north, heading))
-            draw_pedestrians(img, self.pedestrians, self.camera.project, to_vehicle)
+            if self.raised is not None:
+                draw_raised(img, self.raised, self.camera.project, to_vehicle,
+                            np.array([self.rig.mount.x, self.rig.mount.y]))
+            if self.pedestrians:
+                draw_pedestrians(img, self.pedestrians, self.camera.project, to_vehicle)
         return img
 
     def render(self, east: float, north: float, heading: float, index: int) -> tuple[NDArray[np.uint8], float]:

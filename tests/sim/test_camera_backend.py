@@ -17,6 +17,8 @@ from hal.camera import SpecError, open_camera
 from hal.camera.errors import CameraNotFound
 from hal.sim.camera_backend import sensor_seed
 from hal.sim.ground_cache import load_ground
+from hal.sim.pedestrians import place_pedestrians
+from hal.sim.raised import raised_quads
 from hal.sim.render import CameraRenderer
 from hal.sim.rig import cameras
 from hal.sim.scenario import load_scenario
@@ -98,7 +100,7 @@ def test_frame_from_the_bus_pose_in_another_process(tmp_path: Path) -> None:
     rig = cameras(sc)["front_center"]
     # Without sensor noise every frame at one pose is the same, whichever index the grab got.
     want, _ = CameraRenderer(rig, ground, sc.lighting, sensor_seed(sc.seeds.sensors, "front_center"),
-                             noise=False).render(
+                             noise=False, pedestrians=place_pedestrians(world), raised=raised_quads(world)).render(
         *world.frame.to_en(pose.latitude, pose.longitude).reshape(2), pose.heading, 0)
     assert np.array_equal(got, want)
 

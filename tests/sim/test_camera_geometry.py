@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hal.sim.ground import GroundBuilder, paint_lines
+from hal.sim.raised import raised_quads
 from hal.sim.render import CameraRenderer, vehicle_to_world
 from hal.sim.rig import cameras
 from tests.sim.worlds import straight_world
@@ -50,10 +51,12 @@ def _edge_errors(world, ground, known_levels: bool) -> np.ndarray:
     assert lines, "this preset has paint"
     pose = world.start_pose()
     road_known = _gray(world.lanes[world.pieces[0].lane].preset.road.color)
+    raised = raised_quads(world)
     errors: list[float] = []
     for cam_id in FRONT:
         rig = cameras(world.scenario)[cam_id]
-        r = CameraRenderer(rig, ground, world.scenario.lighting, 1, auto_exposure=False, noise=False)
+        r = CameraRenderer(rig, ground, world.scenario.lighting, 1, auto_exposure=False, noise=False,
+                           raised=raised)  # as the sim: cameras render, curbs and barriers included
         gray = cv2.cvtColor(r.render_clean(*pose), cv2.COLOR_BGR2GRAY).astype(np.float64)
         for line in lines:
             d = np.gradient(line.points, axis=0)
