@@ -45,7 +45,7 @@ class LidarRoadParams(BaseModel):
     paint_max: float = Field(0.45, gt=0, description="m: widest paint stripe")
     min_grazing: float = Field(6.0, ge=0, description="deg: reflectivity peaks at shallower beams are false")
     half_width: float = Field(10.0, gt=0, description="m: detections farther to the side are ignored")
-    memory: float = Field(25.0, gt=0, description="m: accumulated detections this far behind are dropped")
+    memory: float = Field(10.0, gt=0, description="m: accumulated detections this far behind are dropped (longer bends fits in turns)")
     max_scans: int = Field(400, ge=1, description="accumulated detections older than this many scans are dropped")
     cluster_gap: float = Field(0.6, gt=0, description="m: lateral gap that separates two lines' points")
     min_span: float = Field(2.0, gt=0, description="m of road a cluster must cover before it is fitted")
