@@ -27,7 +27,8 @@ from logs.mcapfile import MAGIC
 
 #: What a damaged file raises while being read: bad lengths, bad compression, bad CRCs.
 READ_ERRORS = (McapError, ValueError, EOFError, struct.error, OSError, KeyError, IndexError,
-               MemoryError, RuntimeError, UnicodeDecodeError, zstandard.ZstdError)
+               MemoryError, OverflowError, RuntimeError, UnicodeDecodeError,
+               zstandard.ZstdError)
 
 
 @dataclass(frozen=True)

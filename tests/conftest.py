@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import socket
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+from topics.bus import Bus, BusConfig
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
@@ -24,3 +27,17 @@ def shared_data() -> Path:
     if not DATA.is_dir():
         pytest.fail(f"shared data not found at {DATA}: tests read ../shared/data beside the repo")
     return DATA
+
+
+@pytest.fixture
+def hub() -> Iterator[tuple[Bus, str]]:
+    """A router-mode bus session on a free loopback port, as a launcher holds one.
+
+    Module processes and peers connect to its endpoint. Like the launcher's router, it routes
+    data between peers until they have linked to each other directly, so no message is lost to
+    the moment two peers take to find each other.
+    """
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    bus = Bus(BusConfig(mode="router", listen=[ep]))
+    yield bus, ep
+    bus.close()

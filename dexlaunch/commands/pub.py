@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     bus = open_bus(args)
     try:
         pub = bus.publisher(args.topic, spec.model)
-        time.sleep(0.3)  # let the route to existing subscribers form before the first put
+        pub.wait_matched(1.0)  # a put before the subscribers are known reaches nobody
         n = 0
         period = 1.0 / args.rate if args.rate > 0 else 0.0
         nxt = time.monotonic()

@@ -7,17 +7,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.conftest import REPO, free_port
-from topics.bus import Bus, BusConfig
-
-
-@pytest.fixture
-def hub() -> Iterator[tuple[Bus, str]]:
-    """A bus session listening on a free loopback port; peers connect to its endpoint."""
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    bus = Bus(BusConfig(listen=[ep]))
-    yield bus, ep
-    bus.close()
+from tests.conftest import REPO
 
 
 class Peer:

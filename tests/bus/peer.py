@@ -60,6 +60,7 @@ def main() -> int:
             return 0
         if args.role == "frames":
             pub = bus.publisher(args.key)
+            pub.wait_matched(10.0)
             print("ready", flush=True)
             rng = np.random.default_rng(7)
             for i in range(args.count):
@@ -73,6 +74,7 @@ def main() -> int:
                 time.sleep(0.02)
             return 0
         pub = bus.publisher(args.key)
+        pub.wait_matched(10.0)
         print("ready", flush=True)
         rng = np.random.default_rng(1)
         i = 0

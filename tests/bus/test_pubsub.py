@@ -109,3 +109,12 @@ def test_malformed_flood_is_counted_and_valid_messages_still_arrive(hub, peer) -
     bad = STATS.snapshot()[2].get(key, 0) - bad_before
     # four bad payloads follow every valid one that was seen
     assert bad >= 4 * (len(stamps) - 1)
+
+
+def test_publisher_knows_when_a_subscriber_is_there(hub, peer) -> None:
+    bus, _ep = hub
+    pub = bus.publisher("dex/route/plan")
+    assert not pub.matched and not pub.wait_matched(0.05)
+    sub = bus.subscriber("dex/route/plan")
+    assert pub.wait_matched(5.0)
+    sub.close()

@@ -12,7 +12,6 @@ import pytest
 
 from logs.mcapfile import McapLogWriter
 from logs.meta import schema_json
-from tests.bus.conftest import hub  # noqa: F401 - the bus tests' fixture
 from tests.conftest import REPO
 from topics import codec
 from topics.messages import LineFit, LineReport, Message, RoadContext

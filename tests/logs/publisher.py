@@ -31,6 +31,7 @@ def main() -> int:
     bus = Bus(BusConfig(connect=[args.connect]))
     try:
         pub = bus.publisher(key)
+        pub.wait_matched(10.0)  # the recorders' subscriptions have reached this new session
         print("ready", flush=True)
         if sys.stdin.readline().strip() != "go":
             return 1

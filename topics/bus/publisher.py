@@ -34,6 +34,21 @@ class Publisher:
         self.count += 1
         STATS.sent(self.key)
 
+    @property
+    def matched(self) -> bool:
+        """Whether any subscriber of this key is known to this session yet."""
+        return bool(self._pub.matching_status.matching)
+
+    def wait_matched(self, timeout: float) -> bool:
+        """Block until a subscriber is known (a new session learns of them a moment after it
+        opens; a put before that reaches nobody). False after `timeout` s."""
+        deadline = time.monotonic() + timeout
+        while not self.matched:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.005)
+        return True
+
     def sample_rate(self) -> float:
         """Messages per second since the last call (the status reports it at 1 Hz)."""
         now = time.monotonic()
