@@ -42,7 +42,7 @@ class RakeEdgeParams(BaseModel):
     paint_kind: float = Field(0.3, ge=0, le=1, description="fraction of paint points among inliers for kind=paint")
     top_k: int = Field(2, ge=1, description="distinct fits per side (the thesis returns two)")
     seed_own: bool = Field(True, description="also seed RANSAC with this detector's last fits")
-    ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(distinct=1.0))
+    ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(distinct=1.0, max_a=0.03, max_b=1.0))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     consistency_scale: float = Field(0.4, gt=0, description="m rms: agreement scale for consistency over time")
     seed: int = Field(0, description="random seed of the RANSAC draws (reproducible runs)")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -111,7 +112,7 @@ class Score:
                                      "max": q(np.asarray(self.false_conf), 100)}}
 
 
-def camera_eval(detector: str, scenario: str, frames: int) -> dict:
+def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | None = None) -> dict:
     world = World(load_scenario(SCENARIOS / f"{scenario}.yaml"))
     # The region detectors need the whole road in view: the widest front lens (4.5 mm).
     cam = {"side_camera": "side_right", "color_roadbed": "front_left", "texture_road": "front_left"}.get(
@@ -130,8 +131,28 @@ def camera_eval(detector: str, scenario: str, frames: int) -> dict:
         # The Road Tracker's context carries the lane width (8.1); nothing else of it is used.
         ctx = RoadContext(stamp=pose.stamp, lane_width=pose.lane_width, num_lanes=2)
         det = core.detect(img, cal, ctx)
-        score.add(det.fits, [to_local(t, pose.x, pose.y, pose.heading) for t in truth])
+        local = [to_local(t, pose.x, pose.y, pose.heading) for t in truth]
+        score.add(det.fits, local)
+        if overlay_dir is not None and k == frames // 2:
+            save_overlay(img, cal, det, local, overlay_dir / f"sim_{scenario}_{detector}.jpg", f"{detector} {scenario}")
     return score.summary()
+
+
+def save_overlay(img: np.ndarray, cal, det, truth_local: list[np.ndarray], path: Path, title: str) -> None:
+    """The detector's overlay with the true lines in cyan."""
+    import cv2
+
+    from modules.detect_common.overlay import draw_overlay
+
+    out = draw_overlay(img, cal, det, title=title + " (cyan: truth)")
+    for ln in truth_local:
+        m = (ln[:, 1] > 0.5) & (ln[:, 1] < 60)
+        if m.sum() >= 2:
+            ij = cal.ground_to_image(ln[m])
+            ij = ij[np.all(np.isfinite(ij), axis=1)]
+            cv2.polylines(out, [np.round(ij).astype(np.int32).reshape(-1, 1, 2)], False, (255, 255, 0), 1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), out, [cv2.IMWRITE_JPEG_QUALITY, 88])
 
 
 def lidar_eval(scenario: str, frames: int) -> dict:
@@ -176,13 +197,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--only", default="", help="detector:scenario pairs, comma separated")
+    ap.add_argument("--overlays", type=Path, help="write the middle frame's overlay of each camera pair here")
     args = ap.parse_args(argv)
     pairs = [tuple(p.split(":")) for p in args.only.split(",") if p] or [
         (d, s) for d, c in CASES.items() for s in c["works"] + c["weak"]]
     out: dict = {"frames": args.frames, "results": {}}
     for det, scen in pairs:
         case = "works" if scen in CASES[det]["works"] else "weak"
-        res = lidar_eval(scen, args.frames) if det == "lidar_road" else camera_eval(det, scen, args.frames)
+        res = lidar_eval(scen, args.frames) if det == "lidar_road" else camera_eval(det, scen, args.frames,
+                                                                                   args.overlays)
         out["results"].setdefault(det, {})[scen] = res | {"case": case}
         print(json.dumps({det: {scen: out["results"][det][scen]}}), flush=True)
     print(json.dumps(out))
