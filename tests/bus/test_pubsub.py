@@ -7,17 +7,9 @@ import time
 
 import pytest
 
+from tests.conftest import wait_until
 from topics.bus import STATS, QueryFailed
 from topics.messages import LineReport, PhysicalState, RouteLocalization
-
-
-def wait_until(pred, timeout: float, step: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(step)
-    return pred()
 
 
 def test_publish_subscribe_between_processes(hub, peer) -> None:

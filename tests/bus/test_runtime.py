@@ -10,7 +10,7 @@ import sys
 import threading
 import time
 
-from tests.conftest import REPO
+from tests.conftest import REPO, wait_until
 from topics.bus import ENV_BUS, BusConfig
 from topics.messages import ModuleState, RoadContext
 from topics.runtime import alive_key
@@ -25,13 +25,6 @@ def start_module(ep: str, *extra: str) -> subprocess.Popen[str]:
     )
 
 
-def wait_until(pred, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return pred()
 
 
 def test_module_process_status_liveliness_and_sigterm(hub) -> None:

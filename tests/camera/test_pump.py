@@ -15,19 +15,13 @@ from hal.camera.files.timestamps import StampRow
 from hal.camera.pump import CameraPump, with_fps
 from hal.camera.spec import parse_spec
 from tests.camera.recordings import value_of, write_avi, write_pngs
+from tests.conftest import wait_until
 from topics.messages import CameraFrame
 from topics.messages import PixelEncoding as E
 
 MS = 1_000_000
 
 
-def wait_until(pred, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return bool(pred())
 
 
 def test_frames_converted_once_to_the_bus_encoding(tmp_path: Path) -> None:

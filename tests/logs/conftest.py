@@ -55,15 +55,6 @@ def procs() -> Iterator[Callable[..., Proc]]:
         p.kill()
 
 
-def wait_until(pred: Callable[[], bool], timeout: float, step: float = 0.02) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(step)
-    return pred()
-
-
 def line_report(i: int) -> LineReport:
     return LineReport(stamp=i, source="test", fits=[
         LineFit(a=0.001 * i, b=0.01, c=-1.8 + 0.01 * i, confidence=0.5, valid_length=20.0)])

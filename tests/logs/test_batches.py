@@ -9,7 +9,8 @@ import time
 from pathlib import Path
 
 from logs.reader import LogReader
-from tests.logs.conftest import DEX, Statuses, dexlaunch, wait_until
+from tests.conftest import wait_until
+from tests.logs.conftest import DEX, Statuses, dexlaunch
 from topics.bus import ENV_BUS, BusConfig
 
 LINES = "dex/detect/peer/lines"

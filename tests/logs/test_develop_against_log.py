@@ -11,7 +11,8 @@ from pathlib import Path
 
 from logs.merge import merge
 from logs.replay import replay_metadata, run_replay, write_outputs
-from tests.logs.conftest import DEX, T0, Statuses, synthetic_log, wait_until
+from tests.conftest import wait_until
+from tests.logs.conftest import DEX, T0, Statuses, synthetic_log
 from tests.logs.sample_modules import Scaler
 from topics import codec
 from topics.bus import ENV_BUS, BusConfig

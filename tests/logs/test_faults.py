@@ -12,7 +12,8 @@ import msgpack
 from mcap.reader import NonSeekingReader, make_reader
 
 from logs.reader import LogReader
-from tests.logs.conftest import DEX, Statuses, dexlaunch, synthetic_log, wait_until
+from tests.conftest import wait_until
+from tests.logs.conftest import DEX, Statuses, dexlaunch, synthetic_log
 
 LINES = "dex/detect/peer/lines"
 FRAMES = "dex/camera/test/frame"

@@ -11,7 +11,8 @@ import numpy as np
 from logs.keys import Act, Action
 from logs.player import Player, PlayOptions
 from logs.reader import LogReader, Record
-from tests.logs.conftest import T0, synthetic_log, wait_until
+from tests.conftest import wait_until
+from tests.logs.conftest import T0, synthetic_log
 
 
 class Sink:

@@ -12,7 +12,8 @@ import numpy as np
 
 from logs.payload import from_sample
 from logs.reader import LogReader
-from tests.logs.conftest import DEX, Statuses, wait_until
+from tests.conftest import wait_until
+from tests.logs.conftest import DEX, Statuses
 
 TOPICS = ("dex/detect/peer/lines", "dex/camera/test/frame")
 
