@@ -26,23 +26,31 @@ Run `dexlaunch COMMAND --help` for the options of each command.
 """
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or of command `only` alone (if there is one by that name).
+
+    Importing every command file costs tens of ms (some import their libraries at the top):
+    `dexlaunch up` must not pay that before it starts its zygote.
+    """
     parser = argparse.ArgumentParser(
         prog="dexlaunch",
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        mod = importlib.import_module(f"dexlaunch.commands.{info.name}")
+    names = sorted(m.name for m in pkgutil.iter_modules(commands.__path__))
+    names = [n for n in names if not n.startswith("_")]
+    if only and (file := only.replace("-", "_")) in names:
+        names = [file]  # the file of that command (if it registers another name, argparse says)
+    for name in names:
+        mod = importlib.import_module(f"dexlaunch.commands.{name}")
         mod.register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

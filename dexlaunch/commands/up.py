@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dexlaunch.manifest.model import Manifest
+    from dexlaunch.supervisor.forked import Zygote
 
 HELP = """\
 Start the modules of one computer of MANIFEST, each as its own OS process, and supervise them:
@@ -44,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
 
     zygote = None
     if not args.no_zygote:
-        try:  # first thing: it imports the runtime while we import ours and read the manifest
+        try:  # first thing: it imports the runtime while we read the manifest
             zygote = Zygote.launch()
         except OSError as exc:
             print(f"dexlaunch: no zygote ({exc}); modules start as fresh interpreters")
@@ -55,25 +60,50 @@ def run(args: argparse.Namespace) -> int:
             zygote.close()
 
 
-def _run(args: argparse.Namespace, zygote: object) -> int:
+def _check(args: argparse.Namespace, zygote: Zygote | None) -> tuple[Manifest, Zygote | None]:
+    """The manifest, checked in full; the zygote runs the checks that import modules' code.
+
+    Meanwhile this process imports the supervisor (zenoh, the bus), on the other core.
+    Raises ManifestError.
+    """
+    from dexlaunch.manifest.entries import Finding, check_request
+    from dexlaunch.manifest.load import read_manifest
+
+    draft = read_manifest(args.manifest)
+    reqs = draft.requests()
+    sent = zygote is not None and zygote.send_check(reqs)
+    import dexlaunch.supervisor.launcher  # noqa: F401 - the heavy part, while the zygote checks
+
+    found = zygote.wait_check() if zygote is not None and sent else None
+    if found is None:
+        if zygote is not None:  # it died or hung: check here, start modules by exec
+            print("dexlaunch: the zygote did not answer; modules start as fresh interpreters")
+            zygote.close()
+            zygote = None
+        draft.add_findings([check_request(r) for r in reqs])
+    else:
+        draft.add_findings([[Finding.from_json(f) for f in fs] for fs in found])
+    return draft.result(), zygote
+
+
+def _run(args: argparse.Namespace, zygote: Zygote | None) -> int:
     import asyncio
     import sys
     import tempfile
     from pathlib import Path
 
     from dexlaunch.errors import report_manifest_error
-    from dexlaunch.manifest import ManifestError, load_manifest
+    from dexlaunch.manifest import ManifestError
+
+    try:
+        man, zygote = _check(args, zygote)
+    except ManifestError as exc:
+        return report_manifest_error(exc, args.manifest)
     from dexlaunch.manifest.model import check_endpoint
     from dexlaunch.placement import PlacementError, placement
-    from dexlaunch.supervisor.forked import Zygote
     from dexlaunch.supervisor.launcher import Launcher
     from dexlaunch.supervisor.report import PlainReport, TableReport
 
-    assert zygote is None or isinstance(zygote, Zygote)
-    try:
-        man = load_manifest(args.manifest)
-    except ManifestError as exc:
-        return report_manifest_error(exc, args.manifest)
     try:
         for ep in args.listen or []:
             check_endpoint(ep, allow_any_port=False)

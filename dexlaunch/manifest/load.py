@@ -8,13 +8,13 @@ remaps and timeouts, missing entry points, and parameters checked against each m
 
 from __future__ import annotations
 
-import os
-import sys
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from dexlaunch.manifest.entries import Finding, check_request, error_findings, module_request
 from dexlaunch.manifest.model import Computer, Manifest, ModuleSpec, Recorder
 from dexlaunch.manifest.overlay import apply_defaults, load_tree
 from dexlaunch.manifest.yamlloc import LocDict, ManifestError, Problem, dotted, locate
@@ -22,15 +22,13 @@ from dexlaunch.manifest.yamlloc import LocDict, ManifestError, Problem, dotted, 
 
 def pydantic_problems(exc: ValidationError, tree: Any, prefix: tuple[Any, ...] = ()
                       ) -> list[Problem]:
-    out = []
-    for err in exc.errors():
-        path = (*prefix, *err["loc"])
-        has_value = err["type"] != "missing"
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
-            msg = "unknown setting"
-        out.append(Problem(locate(tree, path), dotted(path), msg, err.get("input"), has_value))
-    return out
+    return [located(tree, prefix, f) for f in error_findings(exc)]
+
+
+def located(tree: Any, path: tuple[Any, ...], f: Finding) -> Problem:
+    """A finding at `path` + its own path, with the file:line of the tree."""
+    full = (*path, *f.rel)
+    return Problem(locate(tree, full), dotted(full), f.message, f.value, f.has_value)
 
 
 def _duplicates(names: list[tuple[str, tuple[Any, ...]]], what: str, tree: Any) -> list[Problem]:
@@ -90,8 +88,7 @@ def validate_parts(tree: LocDict) -> tuple[Manifest | None, Placed, list[Problem
 
 
 def check_structure(placed: Placed, tree: Any) -> list[Problem]:
-    from topics import registry
-
+    """Duplicate names and hosts, unknown computers (topics are checked in entries.py)."""
     problems: list[Problem] = []
     mods = placed
     comps = [(i, c) for i, c in enumerate(tree.get("computers") or [])
@@ -109,61 +106,55 @@ def check_structure(placed: Placed, tree: Any) -> list[Problem]:
             p = (*path, "computer")
             problems.append(Problem(locate(tree, p), dotted(p), "unknown computer; known: "
                                     + ", ".join(known), m.computer, True))
-        for what, keys in (("timeouts", m.timeouts), ("remap", m.remap)):
-            for key in keys:
-                try:
-                    registry.lookup(key)
-                except registry.UnknownTopic:
-                    p = (*path, what, key)
-                    problems.append(Problem(locate(tree, p), dotted(p),
-                                            "unknown topic (not in topics/registry.py)", key, True))
     return problems
 
 
-def check_entries(placed: Placed, tree: Any) -> tuple[list[Problem], list[str]]:
-    """Import each entry point and validate its parameters; also the list of missing entries."""
-    from topics.runtime import EntryError, Module, load_entry
+@dataclass
+class Draft:
+    """A manifest read and checked as far as it can be without the modules' code."""
 
-    # Modules run as `python -m topics.runtime` from this directory, which puts it on their path.
-    if os.getcwd() not in sys.path:
-        sys.path.insert(0, os.getcwd())
+    tree: LocDict
+    manifest: Manifest | None
+    placed: Placed
+    problems: list[Problem]
+
+    def requests(self) -> list[dict[str, Any]]:
+        """The checks left, one per module: entry point, parameters and topic names."""
+        return [module_request(m.name, m.entry, m.params, list(m.timeouts), list(m.remap))
+                for m, _path in self.placed]
+
+    def add_findings(self, found: list[list[Finding]]) -> None:
+        """The results of `requests()`, in the same order."""
+        for (_m, path), fs in zip(self.placed, found, strict=True):
+            for f in fs:
+                if path[0] != "modules" and f.rel[:1] == ("entry",):
+                    f = replace(f, rel=f.rel[1:])  # a recorder's entry is the recorder itself
+                self.problems.append(located(self.tree, path, f))
+
+    def result(self) -> Manifest:
+        if self.problems or self.manifest is None:
+            raise ManifestError(self.problems)
+        return self.manifest
+
+
+def read_manifest(path: str | Path) -> Draft:
+    """YAML, includes, schema, names and computers; ManifestError if the YAML is unreadable."""
     problems: list[Problem] = []
-    missing: list[str] = []
-    for m, path in placed:
-        p = (*path, "entry") if path[0] == "modules" else path
-        try:
-            cls = load_entry(m.entry)
-        except EntryError as exc:
-            missing.append(m.entry)
-            problems.append(Problem(locate(tree, p), dotted(p),
-                                    f"missing entry point of module {m.name!r}: {exc}",
-                                    m.entry, True))
-            continue
-        if not (isinstance(cls, type) and issubclass(cls, Module)):
-            problems.append(Problem(locate(tree, p), dotted(p),
-                                    "not a topics.runtime.Module subclass", m.entry, True))
-            continue
-        try:
-            cls.Params.model_validate(m.params)
-        except ValidationError as exc:
-            prefix = (*path, "params")
-            problems += pydantic_problems(exc, tree, prefix)
-    return problems, missing
-
-
-def load_manifest(path: str | Path, *, entries: bool = True) -> Manifest:
-    """The validated manifest at `path`; ManifestError lists every problem found."""
-    path = Path(path)
-    problems: list[Problem] = []
-    tree: LocDict = load_tree(path, problems)
+    tree: LocDict = load_tree(Path(path), problems)
     if problems and not tree:
         raise ManifestError(problems)
     apply_defaults(tree)
     man, placed, found = validate_parts(tree)
     problems += found
     problems += check_structure(placed, tree)
-    if entries:
-        problems += check_entries(placed, tree)[0]
-    if problems or man is None:
-        raise ManifestError(problems)
-    return man
+    return Draft(tree, man, placed, problems)
+
+
+def load_manifest(path: str | Path, *, entries: bool = True) -> Manifest:
+    """The validated manifest at `path`; ManifestError lists every problem found.
+
+    Without `entries`, entry points are not imported (nor their parameters checked).
+    """
+    draft = read_manifest(path)
+    draft.add_findings([check_request(r, entries) for r in draft.requests()])
+    return draft.result()

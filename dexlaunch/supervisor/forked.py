@@ -12,10 +12,12 @@ import ctypes
 import itertools
 import json
 import os
+import select
 import signal
 import socket
 import subprocess
 import sys
+import time
 from typing import Any
 
 PR_SET_CHILD_SUBREAPER = 36
@@ -83,6 +85,8 @@ class Zygote:
         self._ready: asyncio.Future[bool] | None = None
         self._preloaded: asyncio.Future[bool] | None = None
         self._dead = False
+        self._seen_ready = False  # replies that came before attach() (to `check`)
+        self._safe: bool | None = None  # single-threaded after importing the entries
 
     @classmethod
     def launch(cls) -> Zygote:
@@ -102,13 +106,59 @@ class Zygote:
         ours.setblocking(False)
         return cls(ours, proc)
 
+    def send_check(self, modules: list[dict[str, Any]]) -> bool:
+        """Ask the zygote to run the manifest checks that need the modules' code.
+
+        The zygote imports the entry modules for that, which is also the preload. Collect the
+        answer with `wait_check()`; False when the zygote is gone already.
+        """
+        assert self._sock is not None and self._ready is None
+        try:
+            self._sock.send(json.dumps({"check": modules}, default=str).encode())
+        except OSError:
+            return False
+        return True
+
+    def wait_check(self, timeout: float = 60.0) -> list[list[dict[str, Any]]] | None:
+        """The findings of `send_check()` per module (blocking); None when the zygote died or
+        took longer than `timeout`: the caller checks in its own process then."""
+        assert self._sock is not None
+        deadline = time.monotonic() + timeout
+        while (left := deadline - time.monotonic()) > 0:
+            if not select.select([self._sock], [], [], left)[0]:
+                break
+            try:
+                data = self._sock.recv(1 << 20)
+            except BlockingIOError:
+                continue
+            except OSError:
+                data = b""
+            if not data:
+                self._dead = True
+                return None
+            msg = json.loads(data)
+            self._seen_ready |= bool(msg.get("ready"))
+            if "checked" in msg:
+                self._safe = msg.get("threads", 1) <= 1
+                return list(msg["checked"])
+        return None
+
     def attach(self, loop: asyncio.AbstractEventLoop, preload: list[str] | None = None) -> None:
-        """Start serving on `loop`; `preload` entry modules are imported before any fork."""
+        """Start serving on `loop`; `preload` entry modules are imported before any fork
+        (unless `check()` imported them already)."""
         assert self._sock is not None
         self._ready = loop.create_future()
         self._preloaded = loop.create_future()
         loop.add_reader(self._sock.fileno(), self._on_reply)
-        if preload:
+        if self._dead:
+            self._ready.set_result(False)
+            self._preloaded.set_result(False)
+            return
+        if self._seen_ready:
+            self._ready.set_result(True)
+        if self._safe is not None:
+            self._preloaded.set_result(self._safe)
+        elif preload:
             self._sock.send(json.dumps({"preload": preload}).encode())
         else:
             self._preloaded.set_result(True)
@@ -123,10 +173,11 @@ class Zygote:
             return ok and await asyncio.wait_for(asyncio.shield(self._preloaded), 60)
         except TimeoutError:
             return False
+
     def _on_reply(self) -> None:
         assert self._sock is not None
         try:
-            data = self._sock.recv(4096)
+            data = self._sock.recv(1 << 16)
         except BlockingIOError:
             return
         except OSError:

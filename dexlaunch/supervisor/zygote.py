@@ -13,14 +13,18 @@ the launcher, which waits for it through a pidfd. The module makes itself a sess
 sets PR_SET_PDEATHSIG=SIGKILL once its parent is the launcher: it dies with the launcher.
 
 Protocol (SOCK_SEQPACKET): the zygote says {"ready"} once it has imported the runtime. The
-launcher may send {"preload": [module, ...]}: the zygote imports the entry modules too (a camera
-detector's cv2 alone costs 0.25 s) and answers {"preloaded", "threads"}. For each module the
+launcher may send {"check": [module, ...]} (`dexlaunch.manifest.entries.module_request`): the
+zygote imports every entry module (a camera detector's cv2 alone costs 0.25 s), validates its
+parameters and topic names, and answers {"checked": [[finding, ...], ...], "threads"}; so the
+launcher itself never imports a module's code. {"preload": [module, ...]} only imports the
+entry modules and answers {"preloaded", "threads"}. For each module the
 launcher sends {"id", "argv", "env", "cwd"} with the write end of the module's output pipe as an
 SCM_RIGHTS fd; the forked module answers {"id", "pid"}.
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
@@ -62,6 +66,7 @@ def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
     import random
 
     random.seed()
+    gc.enable()
     code = 1
     try:
         from topics.runtime.__main__ import main
@@ -103,10 +108,19 @@ def preload(modules: list[str]) -> dict:
     return {"preloaded": len(modules), "threads": threads()}
 
 
+def check(reqs: list[dict]) -> dict:
+    """The manifest checks that need the modules' code (the launcher maps them to file:line)."""
+    from dexlaunch.manifest.entries import check_request
+
+    found = [[f.to_json() for f in check_request(r)] for r in reqs]
+    return {"checked": found, "threads": threads()}
+
+
 def serve(fd: int, launcher: int) -> None:
     sock = socket.socket(fileno=fd)
     # The intermediate processes are reaped by the kernel: the next fork need not wait for one.
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    gc.disable()  # imports make no garbage worth collecting; each collection costs CPU
     import topics.bus  # noqa: F401
     import topics.runtime.__main__  # noqa: F401 - the point of the zygote
 
@@ -125,8 +139,14 @@ def serve(fd: int, launcher: int) -> None:
         if "preload" in req:
             sock.send(json.dumps(preload(req["preload"])).encode())
             continue
+        if "check" in req:
+            sock.send(json.dumps(check(req["check"]), default=repr).encode())
+            continue
         sys.stdout.flush()
         sys.stderr.flush()
+        # The module's collector would write to every object's header, copying the pages it
+        # shares with us: it only looks at what the module itself makes.
+        gc.freeze()
         mid = os.fork()
         if mid == 0:
             pid = os.fork()

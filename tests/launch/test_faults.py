@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import time
 from pathlib import Path
@@ -108,7 +109,9 @@ def test_sigkill_of_the_launcher_leaves_no_orphans(tmp_path: Path, how: str) -> 
         la.close()
 
 
-def test_bad_manifest_starts_nothing_and_names_the_line(tmp_path: Path) -> None:
+@pytest.mark.parametrize("how", ["zygote", "exec"])
+def test_bad_manifest_starts_nothing_and_names_the_line(tmp_path: Path, how: str) -> None:
+    """With a zygote, it checks the entries and parameters; without, the launcher does."""
     import subprocess
 
     from tests.conftest import REPO
@@ -132,7 +135,8 @@ modules:
     entry: tests.bus.sample_modules:Ghost
     computer: nowhere
 """)
-    out = subprocess.run([PY, "-m", "dexlaunch", "up", str(man), "--plain", "--duration", "5"],
+    out = subprocess.run([PY, "-m", "dexlaunch", "up", str(man), "--plain", "--duration", "5",
+                          *(["--no-zygote"] if how == "exec" else [])],
                          cwd=REPO, capture_output=True, text=True, timeout=30)
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
@@ -168,3 +172,59 @@ def test_modules_still_restart_when_the_zygote_is_gone(tmp_path: Path) -> None:
         assert la.stop(signal.SIGINT) == 1  # the kill -9 was a failure
     finally:
         la.close()
+
+
+def test_the_launcher_never_imports_module_code(tmp_path: Path) -> None:
+    """The zygote imports the entry module (to check its parameters, then to fork it); the
+    launcher does not, and a bad parameter it reports still names its line."""
+    import subprocess
+
+    from tests.conftest import REPO
+    from tests.launch.helpers import PY
+    from tests.launch.import_probe import PROBE_VAR
+
+    probe = tmp_path / "imports.txt"
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    mods = [{"name": f"p{i}", "entry": "tests.launch.import_probe:Probe", "computer": "pc"}
+            for i in range(2)]
+    good = write_manifest(tmp_path / "good.yaml", "probe", [{"name": "pc", "listen": [ep]}], mods)
+    env = {**os.environ, PROBE_VAR: str(probe)}
+    out = subprocess.run([PY, "-m", "dexlaunch", "up", str(good), "--plain", "--duration", "1.5"],
+                         cwd=REPO, capture_output=True, text=True, timeout=30, env=env)
+    assert out.returncode == 0, out.stdout + out.stderr
+    importers = [ln.split() for ln in probe.read_text().splitlines()]
+    assert len(importers) == 1, importers  # once, in the zygote; the forks inherit it
+    zygote_pid = int(importers[0][0])
+    started = [int(m.group(1)) for m in re.finditer(r"started pid (\d+)", out.stdout)]
+    assert len(started) == 2 and zygote_pid not in started
+
+    bad = write_manifest(tmp_path / "bad.yaml", "probe", [{"name": "pc", "listen": [ep]}],
+                         [{**mods[0], "params": {"level": "high"}}])
+    probe.unlink()
+    out = subprocess.run([PY, "-m", "dexlaunch", "up", str(bad), "--plain", "--duration", "1.5"],
+                         cwd=REPO, capture_output=True, text=True, timeout=30, env=env)
+    assert out.returncode == 2 and "started pid" not in out.stdout
+    line = next(i for i, ln in enumerate(bad.read_text().splitlines(), 1) if "level:" in ln)
+    assert f"{bad}:{line}: modules[0].params.level" in out.stderr, out.stderr
+    assert len(probe.read_text().splitlines()) == 1  # the zygote's import, not the launcher's
+
+
+def test_a_zygote_that_dies_checking_leaves_the_check_to_the_launcher(tmp_path: Path) -> None:
+    import subprocess
+
+    from tests.conftest import REPO
+    from tests.launch.helpers import PY
+    from tests.launch.import_probe import KILL_ZYGOTE_VAR, PROBE_VAR
+
+    probe = tmp_path / "imports.txt"
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "m.yaml", "probe", [{"name": "pc", "listen": [ep]}], [
+        {"name": "p", "entry": "tests.launch.import_probe:Probe", "computer": "pc"}])
+    env = {**os.environ, PROBE_VAR: str(probe), KILL_ZYGOTE_VAR: "1"}
+    out = subprocess.run([PY, "-m", "dexlaunch", "up", str(man), "--plain", "--duration", "1.5"],
+                         cwd=REPO, capture_output=True, text=True, timeout=30, env=env)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "the zygote did not answer" in out.stdout
+    assert re.search(r"pc/p: running \(pid \d+\)", out.stdout), out.stdout
+    # The zygote (died), the launcher (checked), the module (a fresh interpreter).
+    assert len(probe.read_text().splitlines()) == 3
