@@ -238,7 +238,10 @@ def counter(kind: str, ep: str, zin: str, n: int, ready, out) -> None:
     e.close()
 
 
-def throughput(kind: str, n: int, subs: int = 3) -> dict:
+def throughput(kind: str, seconds: float, subs: int = 3) -> dict:
+    """Send frames as fast as the transport takes them for `seconds` (sustained, so a queue
+    cannot hide what a transport drops), and count what each subscriber receives."""
+    n = 10**9  # the counters stop when the frames stop
     ctx = mp.get_context("spawn")
     ep = f"tcp/127.0.0.1:{free_port()}"
     zout = f"tcp://127.0.0.1:{free_port()}"
@@ -255,8 +258,11 @@ def throughput(kind: str, n: int, subs: int = 3) -> dict:
         time.sleep(0.05)
     time.sleep(0.2)
     t0 = time.monotonic_ns()
-    for i in range(1, n + 1):
-        e.put(i)
+    end_at = time.monotonic() + seconds
+    sent = 0
+    while time.monotonic() < end_at:
+        sent += 1
+        e.put(sent)
     results = [out.get(timeout=180) for _ in procs]
     for p in procs:
         p.join(timeout=30)
@@ -266,7 +272,7 @@ def throughput(kind: str, n: int, subs: int = 3) -> dict:
     total = sum(r["count"] for r in results)
     end = max(r["last"] for r in results)
     span = (end - t0) / 1e9
-    return {"sent": n * subs, "received": total, "lost": n * subs - total,
+    return {"seconds": seconds, "sent": sent * subs, "received": total, "lost": sent * subs - total,
             "delivered_msgs_per_s": round(total / span, 1) if span > 0 else None,
             "delivered_MB_per_s": round(total * payload_size(True) / span / 1e6, 1) if span else None}
 
@@ -276,15 +282,16 @@ def main() -> None:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="fewer messages (a smoke run)")
     args = ap.parse_args()
-    n_small, n_big, n_tp = (300, 100, 150) if args.quick else (2000, 500, 600)
-    res: dict = {"method": "latency: ping-pong, one-way = RTT/2; throughput: 3 subscriber processes",
+    n_small, n_big, t_tp = (300, 100, 2.0) if args.quick else (2000, 500, 5.0)
+    res: dict = {"method": "latency: ping-pong, one-way = RTT/2; throughput: 3 subscriber processes, "
+                           "frames sent as fast as taken for a fixed time",
                  "payload_bytes": {"small": payload_size(False), "big": payload_size(True)}}
     lat = {}
     for kind in ("raw", "typed", "zmq"):
         lat[f"{kind}_1k"] = latency(kind, False, n_small)
         lat[f"{kind}_900k"] = latency(kind, True, n_big)
     res["latency"] = lat
-    tp = {kind: throughput(kind, n_tp) for kind in ("typed", "zmq")}
+    tp = {kind: throughput(kind, t_tp) for kind in ("typed", "zmq")}
     res["throughput_900k_3subs"] = tp
 
     def r(a, b):
