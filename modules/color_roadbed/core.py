@@ -19,6 +19,7 @@ from pydantic import BaseModel, Field
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView
 from modules.detect_common.lines import Consistency, RansacSettings
+from modules.detect_common.refine import refine_ends
 from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
 from modules.lanegeom import CameraCalibration
@@ -41,6 +42,7 @@ class ColorRoadbedParams(BaseModel):
     probe: int = Field(3, ge=1, description="px beyond each window end compared with the window")
     min_contrast: float = Field(12.0, ge=0, description="grey levels the outside must score worse than the inside "
                                 "for the end to be an edge (endpoint filtering)")
+    refine: int = Field(3, ge=0, description="px around each window end searched for the sub-pixel boundary; 0 = off")
     endpoint_window: int = Field(5, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.3, cutoff_far=0.6,
@@ -97,8 +99,13 @@ class ColorRoadbed:
         # just outside score like those inside (road continuing past the window).
         keep_l = (k > 0) & (out_l - inner >= p.min_contrast)
         keep_r = (k + wpx < w) & (out_r - inner >= p.min_contrast)
-        left = np.column_stack([k - 0.5, rows])[keep_l]
-        right = np.column_stack([k + wpx - 0.5, rows])[keep_r]
+        # Each end to the sub-pixel crossing of the row's profile (refine.py): the window is
+        # only as right as the road width, and a working pixel is 15 cm at 15 m.
+        one = np.ones(n)
+        xl = refine_ends(v, k - 0.5, -one, inner, out_l, p.refine)
+        xr = refine_ends(v, (k + wpx - 0.5).astype(float), one, inner, out_r, p.refine)
+        left = np.column_stack([xl, rows])[keep_l]
+        right = np.column_stack([xr, rows])[keep_r]
         return left.astype(float), right.astype(float)
 
     def road_width(self, ctx: RoadContext | None) -> float:

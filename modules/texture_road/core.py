@@ -45,6 +45,8 @@ class TextureRoadParams(TextureParams):
     max_miss: int = Field(3, ge=0, description="rows whose seed pixel is not road that growth may step over")
     min_boundary: int = Field(6, ge=1, description="px of non-road beyond a row end for it to count as the boundary")
     half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
+    outset: float = Field(1.0, ge=0, description="px each row end is moved out: the variance window reads road next to "
+                          "the boundary as rough, by 0-3 px depending on the contrast of the two textures")
     endpoint_window: int = Field(7, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.25, cutoff_far=0.5,
@@ -115,6 +117,7 @@ class TextureRoad:
         det = Detection()
         left, right = [], []
         misses = 0
+        out = p.outset
         # Rows from the bottom up; each starts at the centreline's column on that row.
         jj = np.arange(h - 1, -1, -1)
         ys = view.to_ground(np.column_stack([np.full(h, w / 2.0), jj]))[:, 1]
@@ -143,9 +146,9 @@ class TextureRoad:
             det.curves.append(view.to_full(np.array([[a, j], [b, j]], float)))
             # A boundary is rough ground beyond the end, not a small hole in the road.
             if a > 0 and not row[max(0, a - p.min_boundary): a].any():
-                left.append((a - 0.5, j))
+                left.append((a - 0.5 - out, j))
             if b < w - 1 and not row[b + 1: b + 1 + p.min_boundary].any():
-                right.append((b + 0.5, j))
+                right.append((b + 0.5 + out, j))
         fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT, LinePosition.RIGHT), kind=LineKind.ROAD_EDGE,

@@ -25,7 +25,7 @@ from hal.sim.render import CameraRenderer
 from hal.sim.rig import cameras, lidar_calibration
 from hal.sim.runner import run_lockstep
 from hal.sim.scenario import load_scenario
-from hal.sim.world import World
+from hal.sim.world import World, smooth_noise
 from modules.detect_common.catalog import DETECTORS
 from modules.lanegeom import Fit
 from modules.lidar_road.core import LidarRoad, motion_between
@@ -43,6 +43,8 @@ CASES = {
     "side_camera": {"works": ["plumbrook"], "weak": ["quad"]},
     "lidar_road": {"works": ["nqe"], "weak": ["plumbrook"]},
 }
+# They find where the pavement ends (kind road_edge).
+REGION_DETECTORS = ("color_roadbed", "texture_road", "side_camera")
 
 
 def true_polylines(world: World) -> list[np.ndarray]:
@@ -51,6 +53,34 @@ def true_polylines(world: World) -> list[np.ndarray]:
     for lane in world.lanes.values():
         lines += list(lane.edges())
     return lines
+
+
+def pavement_edges(world: World) -> list[np.ndarray]:
+    """Each lane's outer edges where the pavement really ends, (n, 2) east/north.
+
+    hal.sim draws an overgrown road (plumbrook, beachwood) narrower than its lanes: the outer
+    edge moves in by a smooth `edge_ragged` profile (hal/sim/ground.py `_road`, reproduced
+    here). That edge, not the lane's, is what the region detectors (6.2-6.4) see.
+    """
+    out = []
+    for lane in world.lanes.values():
+        pre, s = lane.preset, lane.curve.s
+        rag = np.zeros_like(s)
+        if pre.edge_ragged > 0:
+            seed = lane.id.a * 1000 + lane.id.b
+            rag = pre.edge_ragged * (0.5 + 0.5 * smooth_noise(s, 9.0, seed)) * (
+                0.6 + 0.4 * smooth_noise(s, 2.3, seed + 1))
+        out.append(lane.edges(np.where(lane.left_inner, 0.0, -rag))[0])
+        out.append(lane.edges(np.where(lane.right_inner, 0.0, -rag))[1])
+    return out
+
+
+def truth_for(detector: str, world: World) -> list[np.ndarray]:
+    """Paint and lane edges; for the road-region detectors the pavement's edges instead of the
+    lanes' (inner lane edges are the same in both)."""
+    if detector in REGION_DETECTORS:
+        return [p.points for p in paint_lines(world)] + pavement_edges(world)
+    return true_polylines(world)
 
 
 def to_local(en: np.ndarray, east: float, north: float, heading_deg: float) -> np.ndarray:
@@ -124,7 +154,7 @@ def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | N
     core = core_cls(p_cls(**params))
     poses = run_lockstep(world).poses
     step = max(1, len(poses) // frames)
-    truth = true_polylines(world)
+    truth = truth_for(detector, world)
     score = Score(*((0.0, 8.0) if detector == "side_camera" else (5.0, 20.0)))
     for k, pose in enumerate(poses[::step][:frames]):
         img, _ = renderer.render(pose.x, pose.y, pose.heading, k)
