@@ -66,6 +66,11 @@ class EdgeCrawlerParams(BaseModel):
     dedupe: float = Field(0.01, ge=0, description="m^2: fits this close (A1) to a better one are dropped; 0 = keep all")
 
 
+def _split(arr: np.ndarray, lengths: list[int]) -> list[np.ndarray]:
+    """`arr` cut into consecutive pieces of `lengths` rows."""
+    return np.split(arr, np.cumsum(lengths)[:-1]) if lengths else []
+
+
 def in_range_runs(pix: np.ndarray, ok: np.ndarray) -> list[np.ndarray]:
     """The contiguous stretches of an ordered curve whose pixels are all `ok`."""
     if not ok.any():
@@ -80,6 +85,8 @@ class EdgeCrawler:
     def __init__(self, params: EdgeCrawlerParams | None = None) -> None:
         self.p = params or EdgeCrawlerParams()
         self.tables = TableCache()
+        self._mask_for: GroundTable | None = None
+        self._mask = np.zeros((0, 0), bool)
 
     def preprocess(self, bgr: np.ndarray) -> dict[str, np.ndarray]:
         """7.1: downsample, optional equalisation, low-pass; one image per plane."""
@@ -111,9 +118,12 @@ class EdgeCrawler:
         straight = is_straight(ctx)
         fits: list[Fit] = []
         segments: list[tuple[np.ndarray, Curve]] = []
-        for cv in curves:
-            full = view.to_full(cv.pixels)
-            det.curves.append(full)
+        # One mapping for all curves' overlay pixels, and one in-range table for all pixels:
+        # per-curve calls of these were a third of the time on busy real frames.
+        det.curves = _split(view.to_full(np.vstack([cv.pixels for cv in curves])) if curves else np.zeros((0, 2)),
+                            [len(cv.pixels) for cv in curves])
+        ok_px = self._in_range_mask(table)
+        for cv, full in zip(curves, det.curves, strict=True):
             # 7.2.1: closed curves are kept whatever their length or strength (curbs).
             if not cv.closed and (len(cv.pixels) < p.min_length_px or cv.strength < p.min_strength):
                 det.rejected.append(Rejected("simple", full))
@@ -125,7 +135,7 @@ class EdgeCrawler:
             # Only the stretches on the ground in range can ever be fitted (7.2.3), so the
             # costly breakup sees just those (sky, far hills and trees drop out here).
             kept: list[np.ndarray] = []
-            for run in in_range_runs(pix, in_range(table.lookup(pix), p.near, p.far, p.half_width)):
+            for run in in_range_runs(pix, ok_px[pix[:, 1], pix[:, 0]]):
                 if len(run) < p.min_length_px:
                     det.rejected.append(Rejected("range", view.to_full(run)))
                     continue
@@ -142,6 +152,15 @@ class EdgeCrawler:
             fits.append(fit)
         det.fits = self._dedupe(fits)
         return det
+
+    def _in_range_mask(self, table: GroundTable) -> np.ndarray:
+        """(h, w) bool: working pixels whose ground lies in near..far and within half_width."""
+        if self._mask_for is not table:
+            p = self.p
+            h, w = table.shape
+            self._mask = in_range(table.xy.reshape(-1, 2), p.near, p.far, p.half_width).reshape(h, w)
+            self._mask_for = table
+        return self._mask
 
     def _fit_segments(self, segments: list[tuple[np.ndarray, Curve]], table: GroundTable, straight: bool,
                       det: Detection) -> list[Fit | None]:
