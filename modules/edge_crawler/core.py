@@ -17,7 +17,7 @@ from modules.detect_common.context import is_straight, predicted_fits
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import GroundTable, TableCache, in_range
 from modules.detect_common.result import Detection, Rejected
-from modules.edge_crawler.breakup import break_up, thin_centreline
+from modules.edge_crawler.breakup import break_up_many, thin_centreline
 from modules.edge_crawler.curves import Curve, extract_curves
 from modules.edge_crawler.localfit import batch_fit_x_of_y
 from modules.lanegeom import CameraCalibration, Fit, stack_coeffs
@@ -118,6 +118,7 @@ class EdgeCrawler:
         straight = is_straight(ctx)
         fits: list[Fit] = []
         segments: list[tuple[np.ndarray, Curve]] = []
+        runs: list[tuple[np.ndarray, Curve]] = []
         # One mapping for all curves' overlay pixels, and one in-range table for all pixels:
         # per-curve calls of these were a third of the time on busy real frames.
         det.curves = _split(view.to_full(np.vstack([cv.pixels for cv in curves])) if curves else np.zeros((0, 2)),
@@ -134,15 +135,16 @@ class EdgeCrawler:
                 pix = pix if centre is None else centre
             # Only the stretches on the ground in range can ever be fitted (7.2.3), so the
             # costly breakup sees just those (sky, far hills and trees drop out here).
-            kept: list[np.ndarray] = []
             for run in in_range_runs(pix, ok_px[pix[:, 1], pix[:, 0]]):
                 if len(run) < p.min_length_px:
                     det.rejected.append(Rejected("range", view.to_full(run)))
                     continue
-                k, dropped = break_up(run, p.breakup_mse, p.breakup_chord, p.min_length_px)
-                kept += k
-                det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
-            segments += [(seg, cv) for seg in kept]
+                runs.append((run, cv))
+        # 7.2.2 for all runs at once (level by level on concatenated arrays; same result).
+        kept, dropped = break_up_many([r for r, _ in runs], p.breakup_mse, p.breakup_chord, p.min_length_px)
+        det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
+        for (_, cv), segs in zip(runs, kept, strict=True):
+            segments += [(seg, cv) for seg in segs]
         for seg, fit in zip(segments, self._fit_segments(segments, table, straight, det), strict=True):
             if fit is None:
                 continue

@@ -5,6 +5,7 @@ the trace), its mean edge strength (Sobel magnitude on the same plane, 0..1) and
 With RETR_CCOMP a one-pixel-wide closed loop is an outer contour with a hole, so "has a child"
 is the closed test; holes themselves are skipped. An open curve's outer contour runs out and
 back over the same pixels, so the first visit of each pixel gives the curve once, in order.
+All contours are deduplicated and scored together (one `np.unique`, one `np.bincount`).
 """
 
 from __future__ import annotations
@@ -36,18 +37,26 @@ def extract_curves(img: np.ndarray, plane: str, canny_low: float, canny_high: fl
     if hierarchy is None:
         return []
     hier = hierarchy[0]
-    w = img.shape[1]
-    scale = 1.0 / min(strength_norm, SOBEL_L1_MAX)
-    out = []
-    for cnt, (_, _, child, parent) in zip(contours, hier, strict=True):
-        if parent != -1:
-            continue  # a hole: the inside of a closed curve already counted
-        pts = cnt[:, 0, :]
-        closed = child != -1
-        if not closed:
-            key = pts[:, 1] * w + pts[:, 0]
-            _, first = np.unique(key, return_index=True)
-            pts = pts[np.sort(first)]
-        strength = float(mag[pts[:, 1], pts[:, 0]].mean()) * scale
-        out.append(Curve(pixels=pts, strength=min(1.0, strength), closed=closed, plane=plane))
-    return out
+    outer = [k for k in range(len(contours)) if hier[k, 3] == -1]  # holes: inside of a closed curve
+    if not outer:
+        return []
+    h, w = img.shape
+    pts_list = [contours[k][:, 0, :] for k in outer]
+    closed = np.array([hier[k, 2] != -1 for k in outer])
+    lens = np.array([len(c) for c in pts_list])
+    ids = np.repeat(np.arange(len(outer)), lens)
+    pts = np.concatenate(pts_list)
+    # First visit of each pixel of an open curve, all curves in one unique (closed ones keep all).
+    key = ids.astype(np.int64) * (w * h) + pts[:, 1].astype(np.int64) * w + pts[:, 0]
+    keep = np.ones(len(pts), bool)
+    openpx = np.flatnonzero(~closed[ids])
+    if openpx.size:
+        keep[openpx] = False
+        _, first = np.unique(key[openpx], return_index=True)
+        keep[openpx[first]] = True
+    pts, ids = pts[keep], ids[keep]
+    counts = np.bincount(ids, minlength=len(outer))
+    strength = np.bincount(ids, mag[pts[:, 1], pts[:, 0]], len(outer)) / counts / min(strength_norm, SOBEL_L1_MAX)
+    cuts = np.cumsum(counts)[:-1]
+    return [Curve(pixels=c, strength=min(1.0, float(st)), closed=bool(cl), plane=plane)
+            for c, st, cl in zip(np.split(pts, cuts), strength, closed, strict=True)]
