@@ -4,9 +4,9 @@
 # controller and the UDP bridge to it (thesis 5.2.2), and a map-only path source that drives on
 # the a priori map (the Lane Observer replaces it later).
 #   dexlaunch check manifests/sim.yaml
-#   dexlaunch up manifests/sim.yaml --duration 90     (from the repo root; the scorecard is
-#                                                      printed by sim_world after the scenario's
-#                                                      duration, JSON + PNG in /tmp/dexter_sim)
+#   dexlaunch up manifests/sim.yaml      (from the repo root; after the scenario's duration
+#                                        sim_world prints the scorecard, JSON + PNG go to
+#                                        /tmp/dexter_sim, and the session ends by itself)
 # Another scenario: replace scenarios/plumbrook.yaml below (or overlay this file).
 # Not yet here: base.yaml's detectors, Road Tracker and Lane Observer (their modules and
 # calibrations are still being written); include base.yaml once they land.
@@ -24,7 +24,8 @@ modules:
   - name: sim_world
     entry: hal.sim.world_node:SimWorld
     computer: sim
-    params: {scenario: scenarios/plumbrook.yaml, out_dir: /tmp/dexter_sim}
+    params: {scenario: scenarios/plumbrook.yaml, out_dir: /tmp/dexter_sim, exit_when_scored: true}
+    ends_session: true  # the session ends with the scorecard
   - name: sim_vehicle
     entry: hal.sim.vehicle_node:ScenarioVehicle
     computer: sim

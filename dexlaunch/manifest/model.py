@@ -77,6 +77,10 @@ class ModuleSpec(Strict):
         default=3.0, description="kill and restart when the heartbeat stops this long; null = off")
     startup_s: float = Field(default=20.0, gt=0, description="time allowed to the first heartbeat")
     env: dict[str, str] = Field(default_factory=dict)
+    ends_session: bool = Field(
+        default=False,
+        description="when this module exits with code 0, the launcher stops the whole session "
+                    "(a simulation that ends with its scorecard)")
 
     @field_validator("timeouts")
     @classmethod

@@ -95,7 +95,8 @@ class Launcher:
             log = open(self.log_dir / f"{spec.name}.log", "a")  # noqa: SIM115 - closed in run()
             self._logs.append(log)
             self.slots[spec.name] = Slot(spec, self._module_bus(spec), log, self.emit,
-                                         self._echo, self.zygote, self.place.manifest.grace_s)
+                                         self._echo, self.zygote, self.place.manifest.grace_s,
+                                         on_done=lambda _slot: self._stop.set())
 
     def _declare(self, bus: Bus, loop: asyncio.AbstractEventLoop) -> None:
         def on_status(_key: str, st: ModuleStatus) -> None:

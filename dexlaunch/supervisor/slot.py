@@ -28,7 +28,7 @@ HANDBACK_S = 10.0  # longest wait for an attached copy's token to go before star
 class Slot:
     def __init__(self, spec: ModuleSpec, bus: BusConfig, log: IO[str] | None, emit: Emit,
                  echo: Callable[[Slot, str], None] | None, zygote: Zygote | None = None,
-                 grace_s: float = 5.0) -> None:
+                 grace_s: float = 5.0, on_done: Callable[[Slot], None] | None = None) -> None:
         self.spec = spec
         self.bus = bus
         self.log = log
@@ -36,6 +36,7 @@ class Slot:
         self.echo = echo
         self.zygote = zygote
         self.grace_s = grace_s
+        self.on_done = on_done  # a module with ends_session finished cleanly
         self.tracker = RestartTracker(spec.restart)
         self.state = "pending"  # starting running backoff attached exited failed stopped
         self.proc: asyncio.subprocess.Process | ForkedProcess | None = None
@@ -137,6 +138,14 @@ class Slot:
             if self.attached_by and not self._watchdog_fired:
                 continue  # we stopped it to yield the slot
             failed = bool(self._watchdog_fired) or code != 0
+            if self.spec.ends_session and not failed:
+                self.state = "exited"
+                self.emit(self, "finished: ending the session")
+                if self.on_done is not None:
+                    self.on_done(self)
+                while not self.stopping:
+                    await self._wait_wake()
+                break
             self.ever_failed |= failed
             decision = self.tracker.on_exit(time.monotonic(), failed, why)
             self.message = decision.reason

@@ -25,6 +25,9 @@ class SimWorldParams(BaseModel):
 
     scenario: str = Field(description="scenario YAML")
     out_dir: str = Field("/tmp/dexter_sim", description="where the scorecard JSON and PNG go")
+    exit_when_scored: bool = Field(
+        False, description="exit (code 0) once the scorecard is out; with the manifest's "
+                           "`ends_session: true` this ends the whole session")
 
 
 class SimWorld(Module):
@@ -61,6 +64,8 @@ class SimWorld(Module):
     async def _check(self) -> None:
         if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:
             self._score()
+            if self.params.exit_when_scored:
+                self.request_stop()
 
     def _score(self) -> None:
         import cv2
@@ -80,7 +85,18 @@ class SimWorld(Module):
         card = {"scorecard": name, **score.summary(), "plot": str(out / f"{name}.eval.png")}
         (out / f"{name}.eval.json").write_text(json.dumps(card))
         print(json.dumps(card), flush=True)
+        print(scorecard_text(card), flush=True)
 
     async def teardown(self) -> None:
         if not self.scored:
             self._score()
+
+
+def scorecard_text(card: dict) -> str:
+    """The scorecard as a person reads it (the JSON line above is for scripts)."""
+    exit_s = card.get("first_exit_s")
+    first = f"first left the lane at {exit_s:.1f} s" if exit_s is not None else "never left the lane"
+    return (f"SCORECARD {card['scorecard']}: in the lane {100 * card['fraction_in_lane']:.0f} % of "
+            f"{card['duration_s']:.0f} s ({card['distance_m']:.0f} m); mean |lateral error| "
+            f"{card['mean_abs_error_m']:.2f} m = {card['mean_abs_error_lanes']:.2f} lane widths, "
+            f"max {card['max_abs_error_m']:.2f} m; {first}. Plot: {card['plot']}")
