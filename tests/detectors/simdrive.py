@@ -18,14 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hal.sim.ground import paint_lines
+from hal.sim.ground import GroundRaster, paint_lines
 from hal.sim.ground_cache import load_ground
 from hal.sim.lidar import LidarSim
 from hal.sim.render import CameraRenderer
 from hal.sim.rig import cameras, lidar_calibration
 from hal.sim.runner import run_lockstep
 from hal.sim.scenario import load_scenario
-from hal.sim.world import World, smooth_noise
+from hal.sim.world import World, right_normals
 from modules.detect_common.catalog import DETECTORS
 from modules.lanegeom import Fit
 from modules.lidar_road.core import LidarRoad, motion_between
@@ -55,31 +55,54 @@ def true_polylines(world: World) -> list[np.ndarray]:
     return lines
 
 
-def pavement_edges(world: World) -> list[np.ndarray]:
-    """Each lane's outer edges where the pavement really ends, (n, 2) east/north.
+def pavement_edges(world: World, ground: GroundRaster) -> list[np.ndarray]:
+    """Each lane's outer edges where the pavement visibly ends, (n, 2) east/north.
 
-    hal.sim draws an overgrown road (plumbrook, beachwood) narrower than its lanes: the outer
-    edge moves in by a smooth `edge_ragged` profile (hal/sim/ground.py `_road`, reproduced
-    here). That edge, not the lane's, is what the region detectors (6.2-6.4) see.
+    hal.sim draws an overgrown road (plumbrook, beachwood) narrower than its lanes, its edge
+    moved in by a smooth `edge_ragged` profile and wandering with blotchy creeping grass
+    (hal/sim/ground.py `_road`, `_stripe`). The ground's reflectivity raster carries the road
+    mask without the colour grain, so along each edge point's normal (1 m either side) the
+    visible edge is the span's start plus how much of it is road (each sample's share from
+    shoulder to road reflectivity). That edge, not the lane's, is what the region detectors
+    (6.2-6.4) see. Inner edges (between lanes) stay the lane edges.
     """
     out = []
+    offs = np.arange(-1.0, 1.0, 0.02) + 0.01
     for lane in world.lanes.values():
-        pre, s = lane.preset, lane.curve.s
-        rag = np.zeros_like(s)
-        if pre.edge_ragged > 0:
-            seed = lane.id.a * 1000 + lane.id.b
-            rag = pre.edge_ragged * (0.5 + 0.5 * smooth_noise(s, 9.0, seed)) * (
-                0.6 + 0.4 * smooth_noise(s, 2.3, seed + 1))
-        out.append(lane.edges(np.where(lane.left_inner, 0.0, -rag))[0])
-        out.append(lane.edges(np.where(lane.right_inner, 0.0, -rag))[1])
+        pre = lane.preset
+        r_in, r_out = float(pre.road.reflectivity), float(pre.shoulder.reflectivity)
+        n = right_normals(lane.points)
+        left, right = lane.edges()
+        for edge, inner, outward in ((left, lane.left_inner, -n), (right, lane.right_inner, n)):
+            if pre.edge_ragged <= 0 or abs(r_in - r_out) < 5:
+                out.append(edge)
+                continue
+            pts = edge[:, None, :] + outward[:, None, :] * offs[None, :, None]
+            refl = _bilinear(ground, pts.reshape(-1, 2)).reshape(len(edge), len(offs))
+            share = np.clip((refl - r_out) / (r_in - r_out), 0.0, 1.0)
+            # Road from 1 m inside: the visible edge lies `sum(share) * step` from there.
+            move = np.where(inner, 0.0, -1.0 + share.sum(axis=1) * 0.02)
+            out.append(edge + outward * move[:, None])
     return out
 
 
-def truth_for(detector: str, world: World) -> list[np.ndarray]:
+def _bilinear(ground: GroundRaster, en: np.ndarray) -> np.ndarray:
+    """The reflectivity raster at (n, 2) east/north points, bilinear."""
+    c = ground.geometry.to_cells(en)
+    img = ground.reflectivity.astype(np.float32)
+    x = np.clip(c[:, 0], 0, img.shape[1] - 1.001)
+    y = np.clip(c[:, 1], 0, img.shape[0] - 1.001)
+    x0, y0 = x.astype(int), y.astype(int)
+    fx, fy = x - x0, y - y0
+    return ((img[y0, x0] * (1 - fx) + img[y0, x0 + 1] * fx) * (1 - fy)
+            + (img[y0 + 1, x0] * (1 - fx) + img[y0 + 1, x0 + 1] * fx) * fy)
+
+
+def truth_for(detector: str, world: World, ground: GroundRaster) -> list[np.ndarray]:
     """Paint and lane edges; for the road-region detectors the pavement's edges instead of the
     lanes' (inner lane edges are the same in both)."""
     if detector in REGION_DETECTORS:
-        return [p.points for p in paint_lines(world)] + pavement_edges(world)
+        return [p.points for p in paint_lines(world)] + pavement_edges(world, ground)
     return true_polylines(world)
 
 
@@ -147,14 +170,15 @@ def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | N
     # The region detectors need the whole road in view: the widest front lens (4.5 mm).
     cam = {"side_camera": "side_right", "color_roadbed": "front_left", "texture_road": "front_left"}.get(
         detector, "front_center")
-    renderer = CameraRenderer(cameras(world.scenario)[cam], load_ground(world), world.scenario.lighting, 7)
+    ground = load_ground(world)
+    renderer = CameraRenderer(cameras(world.scenario)[cam], ground, world.scenario.lighting, 7)
     cal = renderer.calibration
     core_cls, p_cls = DETECTORS[detector].load()
     params = {"side": "right"} if detector == "side_camera" else {}
     core = core_cls(p_cls(**params))
     poses = run_lockstep(world).poses
     step = max(1, len(poses) // frames)
-    truth = truth_for(detector, world)
+    truth = truth_for(detector, world, ground)
     score = Score(*((0.0, 8.0) if detector == "side_camera" else (5.0, 20.0)))
     for k, pose in enumerate(poses[::step][:frames]):
         img, _ = renderer.render(pose.x, pose.y, pose.heading, k)

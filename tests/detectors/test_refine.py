@@ -27,7 +27,16 @@ def test_left_ends_refine_outward_to_the_left() -> None:
     assert np.allclose(got, 21.4, atol=0.05)
 
 
-def test_no_crossing_within_the_radius_keeps_the_end() -> None:
-    prof = np.zeros((2, 20))
-    got = refine_ends(prof, np.array([5.5, 9.5]), np.ones(2), np.zeros(2), np.full(2, 40.0), radius=3)
-    assert np.array_equal(got, [5.5, 9.5])
+def test_an_end_near_the_border_or_without_contrast_keeps_its_place() -> None:
+    prof = _step_rows(3.2, rows=2)
+    # The span would leave the image (columns -1..4), and the second row has no contrast.
+    got = refine_ends(prof, np.array([1.5, 9.5]), np.ones(2), np.zeros(2), np.array([40.0, 0.0]), radius=3)
+    assert np.array_equal(got, [1.5, 9.5])
+
+
+def test_a_tuft_inside_the_road_does_not_pull_the_end_in() -> None:
+    prof = _step_rows(12.3, rows=1)
+    prof[0, 11] = 40.0  # one grass pixel just inside the edge pixel
+    got = refine_ends(prof, np.array([14.5]), np.ones(1), np.zeros(1), np.full(1, 40.0), radius=4)
+    # The area counts the tuft as one pixel lost (12.3 - 1); a first crossing would stop at 10.5.
+    assert abs(got[0] - 11.3) < 0.1
