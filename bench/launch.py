@@ -22,7 +22,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 N = 12
-ROUNDS = 3
+ROUNDS = 5
 
 
 def free_port() -> int:

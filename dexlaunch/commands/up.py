@@ -45,7 +45,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import gc
+
     from dexlaunch.supervisor.forked import Zygote
+
+    gc.disable()  # until the loop runs: the imports make no garbage worth collecting
 
     zygote = None
     if not args.no_zygote:
@@ -125,6 +129,10 @@ def _run(args: argparse.Namespace, zygote: Zygote | None) -> int:
     launcher = Launcher(place, log_dir=log_dir, emit=report.event, echo=report.echo,
                         display=report.run if isinstance(report, TableReport) else None,
                         zygote=zygote)
+    import gc
+
+    gc.freeze()  # the imported modules stay out of every later collection (idle CPU)
+    gc.enable()
     code = asyncio.run(launcher.run(args.duration))
     if isinstance(report, TableReport):
         print("\n".join(report.events))
