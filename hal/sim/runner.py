@@ -4,7 +4,7 @@ on simulated time. The fast path for tests and for `dexlaunch sim run`.
 
 The breadcrumbs are made in the frame the car believes (the GPS fix); the controller steers
 with the same GPS, so in truth it follows the trail shifted by the GPS error
-(hal.sim.vehicle_node.believed_frame, the same hook the live controller uses).
+(`ControllerConfig.steer_on_gps`, as the live controller does).
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import numpy as np
 from hal.sim.gps import ControllerGps, GpsModel
 from hal.sim.map_path import MapPath
 from hal.sim.vehicle_controller import ControllerCore, start_state
-from hal.sim.vehicle_node import believed_frame
 from hal.sim.world import World
 from hal.vehicle.protocol import WireBreadcrumbs
 from topics.messages import PhysicalState, TruePose
@@ -43,7 +42,6 @@ def run_lockstep(world: World, follow: str = "map", duration: float | None = Non
     gps = ControllerGps(GpsModel(sc.gps, sc.seeds.gps), lambda: np.array([core_ref[0].state.x, core_ref[0].state.y]))
     core = ControllerCore(world.frame, start_state(world.frame, float(lat[0]), float(lon[0]), h, sc.speed), gps)  # type: ignore[arg-type]
     core_ref.append(core)
-    believed_frame(core, gps)
     path = MapPath(world.map_route if follow == "map" else world.route, sc.speed, s0=sc.start.s)
     out = RunResult()
     steps = int(round((duration or sc.duration) * CRUMB_HZ))

@@ -106,6 +106,9 @@ class ControllerConfig:
     timeout_s: float = 0.5  # no breadcrumbs for this long -> brake to a stop
     timeout_brake: float = 3.0  # m/s^2 used for that stop
     physics_dt: float = 0.01  # s, the model's integration step
+    # DEXTER steered by its GPS: breadcrumbs are laid out in the frame of the pose it last
+    # reported, so they are followed shifted by that fix's error (thesis 9.2, Figure 28).
+    steer_on_gps: bool = True
 
 
 class ControllerCore:
@@ -123,13 +126,16 @@ class ControllerCore:
         self.last_crumbs_s = -math.inf
         self.time_s = 0.0
         self._s_hint: float | None = None
+        self.fix_error = np.zeros(2)  # believed - true east/north of the last reported state
 
     @property
     def timed_out(self) -> bool:
         return self.time_s - self.last_crumbs_s > self.cfg.timeout_s
 
     def on_breadcrumbs(self, crumbs: WireBreadcrumbs, now_s: float) -> None:
-        en = self.frame.to_en(crumbs.latitude, crumbs.longitude)
+        en = self.frame.to_en(crumbs.latitude, crumbs.longitude).reshape(-1, 2)
+        if self.cfg.steer_on_gps:
+            en = en - self.fix_error
         if len(en) < 2:
             return  # one point is no path to follow; it still counts as received, not as live
         self.path, self.crumbs, self.last_crumbs_s = Path(en, crumbs.speed_limit), crumbs, now_s
@@ -155,6 +161,7 @@ class ControllerCore:
     def physical_state(self, stamp_ns: int) -> WireState:
         """What the Physical State Observer reports now: the pose through the GPS error."""
         err, dh, ok = self.gps.sample()
+        self.fix_error = np.asarray(err, dtype=float).reshape(2)
         s = self.state
         lat, lon = self.frame.to_latlon(s.x + err[0], s.y + err[1])
         return WireState(

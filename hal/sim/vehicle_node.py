@@ -4,8 +4,8 @@ plane as origin, the scenario's start pose and speed, and its GPS error model (h
 random-walk bias, noise, scheduled dropouts, regions of poor signal).
 
 It also steers with its GPS, as DEXTER's controller did: a breadcrumb trail is made in the
-frame the car believes it is in, so it is followed shifted by the current GPS error. (The
-controller core pursues in true coordinates; `believed_frame` applies that shift.)
+frame the car believes it is in, so the controller core follows it shifted by the error of
+the fix it last reported (`ControllerConfig.steer_on_gps`).
 
     python -m topics.runtime hal.sim.vehicle_node:ScenarioVehicle --name sim_vehicle \\
         --params '{"scenario": "scenarios/plumbrook.yaml", "send_to": "127.0.0.1:47001"}'
@@ -17,8 +17,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from hal.sim.gps import ControllerGps, GpsModel
-from hal.sim.vehicle_controller import ControllerCore, SimVehicleController, SimVehicleParams
-from hal.vehicle.protocol import WireBreadcrumbs
+from hal.sim.vehicle_controller import SimVehicleController, SimVehicleParams
 
 
 class ScenarioVehicleParams(BaseModel):
@@ -28,21 +27,6 @@ class ScenarioVehicleParams(BaseModel):
     listen: str = Field("127.0.0.1:47000", description="host:port for breadcrumbs")
     send_to: str = Field("127.0.0.1:47001", description="host:port of the bridge (physical state)")
     state_hz: float = Field(50.0, gt=0.0, le=1000.0)
-
-
-def believed_frame(core: ControllerCore, gps: ControllerGps) -> None:
-    """Make `core` follow each trail shifted by the GPS error at its arrival (see module doc)."""
-    original = core.on_breadcrumbs
-
-    def on_breadcrumbs(crumbs: WireBreadcrumbs, now_s: float) -> None:
-        en = core.frame.to_en(crumbs.latitude, crumbs.longitude).reshape(-1, 2) - gps.error
-        lat, lon = core.frame.to_latlon(en[:, 0], en[:, 1])
-        shifted = WireBreadcrumbs(stamp=crumbs.stamp, latitude=np.asarray(lat), longitude=np.asarray(lon),
-                                  speed_limit=crumbs.speed_limit, lane_width=crumbs.lane_width,
-                                  segment_id=crumbs.segment_id, lane_id=crumbs.lane_id, path_id=crumbs.path_id)
-        original(shifted, now_s)
-
-    core.on_breadcrumbs = on_breadcrumbs  # type: ignore[method-assign]
 
 
 class ScenarioVehicle(SimVehicleController):
@@ -64,4 +48,3 @@ class ScenarioVehicle(SimVehicleController):
         core = self.proc.core
         gps = ControllerGps(GpsModel(sc.gps, sc.seeds.gps), lambda: np.array([core.state.x, core.state.y]))
         core.gps = gps  # type: ignore[assignment]
-        believed_frame(core, gps)
