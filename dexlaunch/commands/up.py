@@ -46,10 +46,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import gc
+    import os
+    from pathlib import Path
 
     from dexlaunch.supervisor.forked import Zygote
 
     gc.disable()  # until the loop runs: the imports make no garbage worth collecting
+    # Recorders store the session's manifest in every log's metadata (logs/recorder.py).
+    os.environ.setdefault("DEX_MANIFEST", str(Path(args.manifest).resolve()))
 
     zygote = None
     if not args.no_zygote:
