@@ -220,10 +220,11 @@ class Module:
             except (NotImplementedError, RuntimeError, ValueError):
                 pass  # not the main thread (tests run modules in threads)
         bus = self._bus
+        # The token first: it is what the launcher and `ps` wait for.
+        token = bus.token(alive_key(self.computer, self.name))
         clock_sub = bus.subscriber("dex/clock", ClockMsg, maxlen=1)
         self.spawn(self._feed_clock(clock_sub))
         status_pub = bus.publisher(f"dex/status/{self.name}", ModuleStatus)
-        token = bus.token(alive_key(self.computer, self.name))
         try:
             await self.setup()
             self.state = ModuleState.RUNNING
