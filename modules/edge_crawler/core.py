@@ -119,6 +119,7 @@ class EdgeCrawler:
         fits: list[Fit] = []
         segments: list[tuple[np.ndarray, Curve]] = []
         runs: list[tuple[np.ndarray, Curve]] = []
+        later: list[tuple[str, np.ndarray, Fit | None]] = []  # rejections, in working pixels
         # One mapping for all curves' overlay pixels, and one in-range table for all pixels:
         # per-curve calls of these were a third of the time on busy real frames.
         det.curves = _split(view.to_full(np.vstack([cv.pixels for cv in curves])) if curves else np.zeros((0, 2)),
@@ -137,22 +138,26 @@ class EdgeCrawler:
             # costly breakup sees just those (sky, far hills and trees drop out here).
             for run in in_range_runs(pix, ok_px[pix[:, 1], pix[:, 0]]):
                 if len(run) < p.min_length_px:
-                    det.rejected.append(Rejected("range", view.to_full(run)))
+                    later.append(("range", run, None))
                     continue
                 runs.append((run, cv))
         # 7.2.2 for all runs at once (level by level on concatenated arrays; same result).
         kept, dropped = break_up_many([r for r, _ in runs], p.breakup_mse, p.breakup_chord, p.min_length_px)
-        det.rejected += [Rejected("breakup", view.to_full(d)) for d in dropped]
+        later += [("breakup", d, None) for d in dropped]
         for (_, cv), segs in zip(runs, kept, strict=True):
             segments += [(seg, cv) for seg in segs]
-        for seg, fit in zip(segments, self._fit_segments(segments, table, straight, det), strict=True):
+        for seg, fit in zip(segments, self._fit_segments(segments, table, straight, later), strict=True):
             if fit is None:
                 continue
             if predicted and self._expectation_error(fit, predicted) > p.expect_cutoff:
-                det.rejected.append(Rejected("expectation", view.to_full(seg[0]), fit))
+                later.append(("expectation", seg[0], fit))
                 continue
             fits.append(fit)
         det.fits = self._dedupe(fits)
+        # The overlay's full-frame pixels of everything removed, mapped in one call.
+        if later:
+            full = _split(view.to_full(np.vstack([px for _, px, _ in later])), [len(px) for _, px, _ in later])
+            det.rejected += [Rejected(why, f, fit) for (why, _, fit), f in zip(later, full, strict=True)]
         return det
 
     def _in_range_mask(self, table: GroundTable) -> np.ndarray:
@@ -165,13 +170,13 @@ class EdgeCrawler:
         return self._mask
 
     def _fit_segments(self, segments: list[tuple[np.ndarray, Curve]], table: GroundTable, straight: bool,
-                      det: Detection) -> list[Fit | None]:
+                      later: list[tuple[str, np.ndarray, Fit | None]]) -> list[Fit | None]:
         """7.2.3 and 7.3 for every segment at once: local fit, mse cutoff, confidence, valid
         length. Segments are in-range runs, so every pixel has ground coordinates."""
         p = self.p
         if not segments:
             return []
-        xys = [table.lookup(seg) for seg, _ in segments]
+        xys = _split(table.lookup(np.vstack([seg for seg, _ in segments])), [len(seg) for seg, _ in segments])
         first = np.array([xy[0] for xy in xys])
         last = np.array([xy[-1] for xy in xys])
         length = np.hypot(*(last - first).T)
@@ -180,7 +185,7 @@ class EdgeCrawler:
         out: list[Fit | None] = []
         for k, ((seg, cv), xy) in enumerate(zip(segments, xys, strict=True)):
             if len(xy) < 3 or not ok[k]:  # across the road: no spread in y
-                det.rejected.append(Rejected("range", table.view.to_full(seg)))
+                later.append(("range", seg, None))
                 out.append(None)
                 continue
             y = xy[:, 1]
@@ -194,7 +199,7 @@ class EdgeCrawler:
             fit = Fit(a=float(a), b=float(b), c=float(c), valid_length=valid, start=start,
                       strength=float(np.clip(conf, 0.0, 1.0)), sources=frozenset({p.name}), kind=LineKind.EDGE)
             if mse[k] > p.fit_mse:
-                det.rejected.append(Rejected("fit_mse", table.view.to_full(seg), fit))
+                later.append(("fit_mse", seg, fit))
                 out.append(None)
                 continue
             out.append(fit)
