@@ -97,9 +97,17 @@ def _chord_and_far(p: np.ndarray, ids: np.ndarray, first: np.ndarray, last: np.n
     rel = p - ai
     dist = np.where(short[ids], np.hypot(rel[:, 0], rel[:, 1]),
                     np.abs(di[:, 0] * rel[:, 1] - di[:, 1] * rel[:, 0]) / ni)
-    order = np.lexsort((-dist, ids))  # by segment, then farthest first; ties keep the first
-    top = order[first]
-    return dist[top], top - first
+    far = np.maximum.reduceat(dist, first)
+    pos = np.arange(len(dist))
+    top = np.minimum.reduceat(np.where(dist == far[ids], pos, len(dist)), first)
+    return far, top - first
+
+
+def _gather(points: np.ndarray, a: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segments [a, a + n) of `points` concatenated: (points, segment id per point, offsets)."""
+    first = np.r_[0, np.cumsum(n)[:-1]]
+    ids = np.repeat(np.arange(len(a)), n)
+    return points[a[ids] + (np.arange(int(n.sum())) - first[ids])], ids, first
 
 
 def _fit_mse_many(p: np.ndarray, ids: np.ndarray, first: np.ndarray, lens: np.ndarray) -> np.ndarray:
@@ -133,40 +141,48 @@ def _fit_mse_many(p: np.ndarray, ids: np.ndarray, first: np.ndarray, lens: np.nd
 
 def break_up_many(runs: list[np.ndarray], mse_cutoff: float, chord_cutoff: float, min_length: int,
                   max_depth: int = 12) -> tuple[list[list[np.ndarray]], list[np.ndarray]]:
-    """`break_up` of many curves at once, one level of the recursion at a time on concatenated
-    arrays: (kept segments of each run, in `break_up`'s order; all discarded pieces)."""
-    kept: list[tuple[int, int, np.ndarray]] = []
-    dropped: list[np.ndarray] = []
-    pending = [(i, 0, r) for i, r in enumerate(runs)]
+    """`break_up` of many curves at once, one level of the recursion at a time: every segment
+    is a [start, end] index pair into all runs concatenated, so a level is a few array
+    operations whatever the number of segments. Returns the kept segments of each run (in
+    `break_up`'s order: along the run) and all discarded pieces."""
+    if not runs:
+        return [], []
+    offs = np.r_[0, np.cumsum([len(r) for r in runs])]
+    points = np.concatenate(runs).astype(float)
+    a, b = offs[:-1].copy(), offs[1:] - 1  # inclusive ends
+    kept: list[tuple[np.ndarray, np.ndarray]] = []
+    dropped: list[tuple[np.ndarray, np.ndarray]] = []
     depth = 0
-    while pending:
-        long = [it for it in pending if len(it[2]) >= min_length]
-        dropped += [it[2] for it in pending if len(it[2]) < min_length]
-        if not long:
+    while a.size:
+        n = b - a + 1
+        short = n < min_length
+        dropped.append((a[short], b[short]))
+        a, b, n = a[~short], b[~short], n[~short]
+        if not a.size:
             break
-        lens = np.array([len(it[2]) for it in long])
-        first = np.r_[0, np.cumsum(lens)[:-1]]
-        ids = np.repeat(np.arange(len(long)), lens)
-        p = np.concatenate([it[2] for it in long]).astype(float)
-        far, k = _chord_and_far(p, ids, first, first + lens - 1)
+        p, ids, first = _gather(points, a, n)
+        far, k = _chord_and_far(p, ids, first, first + n - 1)
         accept = (far <= chord_cutoff) | (depth >= max_depth)
         rest = np.flatnonzero(~accept)
         if rest.size:
-            sub = np.isin(ids, rest)
-            sl = lens[rest]
-            accept[rest] = _fit_mse_many(p[sub], np.repeat(np.arange(rest.size), sl),
-                                         np.r_[0, np.cumsum(sl)[:-1]], sl) <= mse_cutoff
-        pending = []
-        for j, (i, off, pts) in enumerate(long):
-            if accept[j]:
-                kept.append((i, off, pts))
-                continue
-            kk = int(k[j])
-            if kk == 0 or kk == len(pts) - 1:
-                kk = len(pts) // 2
-            pending += [(i, off, pts[: kk + 1]), (i, off + kk, pts[kk:])]
+            pr, idr, fr = _gather(points, a[rest], n[rest])
+            accept[rest] = _fit_mse_many(pr, idr, fr, n[rest]) <= mse_cutoff
+        kept.append((a[accept], b[accept]))
+        split = ~accept
+        k, nn, ar, br = k[split], n[split], a[split], b[split]
+        k = np.where((k == 0) | (k == nn - 1), nn // 2, k)
+        a, b = np.concatenate([ar, ar + k]), np.concatenate([ar + k, br])
         depth += 1
+
+    def pieces(pairs: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[int, np.ndarray]]:
+        sa = np.concatenate([x for x, _ in pairs]) if pairs else np.zeros(0, int)
+        sb = np.concatenate([y for _, y in pairs]) if pairs else np.zeros(0, int)
+        order = np.argsort(sa, kind="stable")
+        run = np.searchsorted(offs, sa[order], side="right") - 1
+        return [(int(r), runs[r][int(x - offs[r]): int(y - offs[r]) + 1])
+                for r, x, y in zip(run, sa[order], sb[order], strict=True)]
+
     out: list[list[np.ndarray]] = [[] for _ in runs]
-    for i, _off, pts in sorted(kept, key=lambda e: (e[0], e[1])):
-        out[i].append(pts)
-    return out, dropped
+    for r, seg in pieces(kept):
+        out[r].append(seg)
+    return out, [seg for _, seg in pieces(dropped)]
