@@ -25,7 +25,7 @@ from hal.sim.render import CameraRenderer
 from hal.sim.rig import cameras, lidar_calibration
 from hal.sim.runner import run_lockstep
 from hal.sim.scenario import load_scenario
-from hal.sim.world import World, right_normals
+from hal.sim.world import World, right_normals, smooth_noise
 from modules.detect_common.catalog import DETECTORS
 from modules.lanegeom import Fit
 from modules.lidar_road.core import LidarRoad, motion_between
@@ -64,7 +64,9 @@ def pavement_edges(world: World, ground: GroundRaster) -> list[np.ndarray]:
     mask without the colour grain, so along each edge point's normal (1 m either side) the
     visible edge is the span's start plus how much of it is road (each sample's share from
     shoulder to road reflectivity). That edge, not the lane's, is what the region detectors
-    (6.2-6.4) see. Inner edges (between lanes) stay the lane edges.
+    (6.2-6.4) see. Where the span shows no edge (all road at a junction, or a lane the ground
+    raster leaves out), the drawn profile stands in. Inner edges (between lanes) stay the lane
+    edges.
     """
     out = []
     offs = np.arange(-1.0, 1.0, 0.02) + 0.01
@@ -73,6 +75,9 @@ def pavement_edges(world: World, ground: GroundRaster) -> list[np.ndarray]:
         r_in, r_out = float(pre.road.reflectivity), float(pre.shoulder.reflectivity)
         n = right_normals(lane.points)
         left, right = lane.edges()
+        seed = lane.id.a * 1000 + lane.id.b
+        drawn = -pre.edge_ragged * (0.5 + 0.5 * smooth_noise(lane.curve.s, 9.0, seed)) * (
+            0.6 + 0.4 * smooth_noise(lane.curve.s, 2.3, seed + 1))
         for edge, inner, outward in ((left, lane.left_inner, -n), (right, lane.right_inner, n)):
             if pre.edge_ragged <= 0 or abs(r_in - r_out) < 5:
                 out.append(edge)
@@ -81,7 +86,9 @@ def pavement_edges(world: World, ground: GroundRaster) -> list[np.ndarray]:
             refl = _bilinear(ground, pts.reshape(-1, 2)).reshape(len(edge), len(offs))
             share = np.clip((refl - r_out) / (r_in - r_out), 0.0, 1.0)
             # Road from 1 m inside: the visible edge lies `sum(share) * step` from there.
-            move = np.where(inner, 0.0, -1.0 + share.sum(axis=1) * 0.02)
+            road = share.sum(axis=1) * 0.02
+            move = np.where((road > 0.1) & (road < 1.9), road - 1.0, drawn)
+            move = np.where(inner, 0.0, move)
             out.append(edge + outward * move[:, None])
     return out
 
