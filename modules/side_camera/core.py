@@ -35,7 +35,9 @@ class SideCameraParams(TextureParams):
     half_width: float = Field(10.0, gt=0, description="m: column tops farther to the side are dropped")
     endpoint_window: int = Field(7, ge=3, description="columns in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.5, gt=0, description="m a column top may stray from that median")
-    ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.2, cutoff_far=0.4,
+    # 1st order: the side view spans 4-5 m of road, too short for a curvature (as the Edge
+    # Crawler's short curves, 7.2.3); 2nd-order fits of its ragged edge bent past max_a.
+    ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(order=1, cutoff_near=0.2, cutoff_far=0.4,
                                                                           min_points=6, count_norm=30))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     seed: int = Field(0, description="random seed of the RANSAC draws")
