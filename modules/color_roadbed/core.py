@@ -42,7 +42,7 @@ class ColorRoadbedParams(BaseModel):
     probe: int = Field(3, ge=1, description="px beyond each window end compared with the window")
     min_contrast: float = Field(12.0, ge=0, description="grey levels the outside must score worse than the inside "
                                 "for the end to be an edge (endpoint filtering)")
-    refine: int = Field(3, ge=0, description="px around each window end searched for the sub-pixel boundary; 0 = off")
+    refine: int = Field(1, ge=0, description="px around each window end searched for the sub-pixel boundary; 0 = off")
     endpoint_window: int = Field(5, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.3, cutoff_far=0.6,
