@@ -28,3 +28,25 @@ def test_rake_edge_on_nqe() -> None:
 def test_lidar_on_nqe_curbs() -> None:
     r = lidar_eval("nqe", 20)
     assert r["median_m"] <= 0.10 and r["frames_with_a_true_line"] >= 0.8, r
+
+
+def test_pavement_edge_lies_inside_the_overgrown_lane_edge() -> None:
+    """The region detectors' truth: on plumbrook the visible pavement edge is within
+    `edge_ragged` inside the lane edge; inner edges (between lanes) are the lane edges."""
+    from hal.sim.ground_cache import load_ground
+    from hal.sim.scenario import load_scenario
+    from hal.sim.world import World
+    from tests.detectors.simdrive import SCENARIOS, pavement_edges
+
+    world = World(load_scenario(SCENARIOS / "plumbrook.yaml"))
+    edges = pavement_edges(world, load_ground(world))
+    lane = next(iter(world.lanes.values()))
+    left, right = lane.edges()
+    vis_left, vis_right = edges[0], edges[1]
+    inward = np.hypot(*(vis_right - right).T)[~lane.right_inner]
+    ragged = lane.preset.edge_ragged
+    assert 0.02 < float(np.median(inward)) < ragged + 0.1
+    assert np.allclose(vis_left[lane.left_inner], left[lane.left_inner])
+    # Inward: nearer the lane's centre line than the lane edge is.
+    c = lane.points[~lane.right_inner]
+    assert np.median(np.hypot(*(vis_right[~lane.right_inner] - c).T)) < np.median(np.hypot(*(right[~lane.right_inner] - c).T))
