@@ -1,9 +1,9 @@
 """Benchmark of the road detectors (thesis 6, 7): prints one JSON object.
 
 Time per 640x480 frame of each camera detector, and of all camera detectors of one cycle of
-the five-camera rig (Edge Crawler on the three front cameras; Rake Edge, Color Roadbed and
-Texture on the centre one; Side Camera on both side cameras; `cycle_ec_center` is the same
-with the Edge Crawler on the centre camera only), on one core
+the five-camera rig (Edge Crawler on the three front cameras; Color Roadbed and Texture on the
+4.5 mm one, Rake Edge on the 6 mm one; Side Camera on both side cameras; `cycle_ec_center` is
+the same with the Edge Crawler on the centre camera only), on one core
 (cv2.setNumThreads(1)). Every figure is also given as a ratio to `cv2.Canny` on the same
 frames, measured interleaved in the same run. Goal: one rig cycle under 40 ms. The LIDAR
 detector is timed per scan against `np.sort` of the scan's ranges (a trivial per-scan cost).
