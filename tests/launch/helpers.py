@@ -10,14 +10,13 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import psutil
 import yaml
 
-from tests.conftest import REPO
+from tests.conftest import REPO, wait_until
 
 PY = sys.executable
 MARK_VAR = "DEX_TEST_MARK"
@@ -28,15 +27,6 @@ def write_manifest(path: Path, session: str, computers: list[dict[str, Any]],
     path.write_text(yaml.safe_dump({"session": session, "computers": computers,
                                     "modules": modules, **extra}, sort_keys=False))
     return path
-
-
-def wait_until(pred: Callable[[], Any], timeout: float, step: float = 0.05) -> Any:
-    deadline = time.monotonic() + timeout
-    while True:
-        got = pred()
-        if got or time.monotonic() > deadline:
-            return got
-        time.sleep(step)
 
 
 class LauncherProc:
