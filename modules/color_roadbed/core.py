@@ -22,6 +22,7 @@ from modules.detect_common.lines import Consistency, RansacSettings
 from modules.detect_common.refine import refine_ends
 from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
+from modules.detect_common.track import CentreTrack
 from modules.lanegeom import CameraCalibration
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
@@ -49,6 +50,9 @@ class ColorRoadbedParams(BaseModel):
                                                                           min_points=5, count_norm=15, max_a=0.03,
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
+    track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
+                           "(training line, window centre); 0 = straight ahead without a context")
+    track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -58,6 +62,7 @@ class ColorRoadbed:
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
         self.target: float | None = None
+        self.track = CentreTrack(self.p.track_age, self.p.track_confidence)
 
     def _slide(self, vals: np.ndarray, rows: np.ndarray, wpx: np.ndarray, w: int, det: Detection,
                view: ScaledView) -> tuple[np.ndarray, np.ndarray]:
@@ -122,10 +127,11 @@ class ColorRoadbed:
             img = cv2.GaussianBlur(img, (p.blur | 1, p.blur | 1), 0)
         h, w = img.shape
         view = ScaledView.of(cal, cal.size, (w, h))
-        centre = _centreline(ctx)
+        centre = self.track.centre(ctx, self.road_width(ctx))
         rows, cx, wpx = self._rows(view, h, centre, self.road_width(ctx))
         det = Detection()
         if rows.size == 0:
+            self.track.update([])
             return det
         vals = img.astype(np.float32)
         if p.mode == "target":
@@ -136,6 +142,7 @@ class ColorRoadbed:
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT_CURB, LinePosition.RIGHT_CURB), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
+        self.track.update(det.fits)
         return det
 
     def _rows(self, view: ScaledView, h: int, centre: np.ndarray,
@@ -168,10 +175,3 @@ class ColorRoadbed:
             return float(np.median(vals[h // 2:, w // 3: 2 * w // 3]))
         return float(np.median(vals[ij[:, 1], ij[:, 0]]))
 
-
-def _centreline(ctx: RoadContext | None) -> np.ndarray:
-    """[a, b, c] of the last system centreline, or straight ahead without one."""
-    if ctx is not None and ctx.centerline is not None:
-        c = ctx.centerline
-        return np.array([c.a, c.b, c.c])
-    return np.zeros(3)

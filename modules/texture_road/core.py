@@ -19,6 +19,7 @@ from modules.detect_common.lines import Consistency, RansacSettings
 from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
 from modules.detect_common.texture import local_variance, road_mask
+from modules.detect_common.track import CentreTrack
 from modules.lanegeom import CameraCalibration
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
@@ -53,6 +54,10 @@ class TextureRoadParams(TextureParams):
                                                                           min_points=6, count_norm=25, max_a=0.03,
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
+    road_width: float = Field(7.2, gt=0, description="m: expected road width without a context (to centre on one edge)")
+    track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
+                           "(seed patch, row start); 0 = straight ahead without a context")
+    track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -106,12 +111,12 @@ class TextureRoad:
         self.p = params or TextureRoadParams()
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
+        self.track = CentreTrack(self.p.track_age, self.p.track_confidence)
 
     def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
         p = self.p
-        centre = np.zeros(3)
-        if ctx is not None and ctx.centerline is not None:
-            centre = np.array([ctx.centerline.a, ctx.centerline.b, ctx.centerline.c])
+        width = ctx.lane_width * ctx.num_lanes if ctx is not None else p.road_width
+        centre = self.track.centre(ctx, width)
         mask, view = classify(bgr, cal, p, seed_points(p, centre))
         h, w = mask.shape
         det = Detection()
@@ -153,4 +158,5 @@ class TextureRoad:
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT, LinePosition.RIGHT), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
+        self.track.update(det.fits)
         return det

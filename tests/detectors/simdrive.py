@@ -172,7 +172,8 @@ class Score:
                                      "max": q(np.asarray(self.false_conf), 100)}}
 
 
-def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | None = None) -> dict:
+def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | None = None,
+                overrides: dict | None = None, motion: bool = True) -> dict:
     world = World(load_scenario(SCENARIOS / f"{scenario}.yaml"))
     # The region detectors need the whole road in view: the widest front lens (4.5 mm).
     cam = {"side_camera": "side_right", "color_roadbed": "front_left", "texture_road": "front_left"}.get(
@@ -181,14 +182,21 @@ def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | N
     renderer = CameraRenderer(cameras(world.scenario)[cam], ground, world.scenario.lighting, 7)
     cal = renderer.calibration
     core_cls, p_cls = DETECTORS[detector].load()
-    params = {"side": "right"} if detector == "side_camera" else {}
+    params = ({"side": "right"} if detector == "side_camera" else {}) | (overrides or {})
     core = core_cls(p_cls(**params))
     poses = run_lockstep(world).poses
     step = max(1, len(poses) // frames)
     truth = truth_for(detector, world, ground)
     score = Score(*((0.0, 8.0) if detector == "side_camera" else (5.0, 20.0)))
+    last = None
     for k, pose in enumerate(poses[::step][:frames]):
         img, _ = renderer.render(pose.x, pose.y, pose.heading, k)
+        track = getattr(core, "track", None)
+        if motion and track is not None and last is not None:
+            # The vehicle's motion since the last frame, as a node would dead-reckon it.
+            (dx, dy), = to_local(np.array([[pose.x, pose.y]]), last.x, last.y, last.heading)
+            track.move(float(dx), float(dy), float(np.radians(pose.heading - last.heading)))
+        last = pose
         # The Road Tracker's context carries the lane width (8.1); nothing else of it is used.
         ctx = RoadContext(stamp=pose.stamp, lane_width=pose.lane_width, num_lanes=2)
         det = core.detect(img, cal, ctx)
@@ -258,6 +266,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--only", default="", help="detector:scenario pairs, comma separated")
+    ap.add_argument("--params", type=json.loads, default={},
+                    help='JSON of parameter overrides for every camera detector run, e.g. \'{"track_age": 0}\'')
+    ap.add_argument("--no-motion", action="store_true",
+                    help="do not give the region detectors' own-result tracking the vehicle's motion between frames")
     ap.add_argument("--overlays", type=Path, help="write the middle frame's overlay of each camera pair here")
     args = ap.parse_args(argv)
     pairs = [tuple(p.split(":")) for p in args.only.split(",") if p] or [
@@ -266,7 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     for det, scen in pairs:
         case = "works" if scen in CASES[det]["works"] else "weak"
         res = lidar_eval(scen, args.frames) if det == "lidar_road" else camera_eval(det, scen, args.frames,
-                                                                                   args.overlays)
+                                                                                   args.overlays, args.params,
+                                                                                   not args.no_motion)
         out["results"].setdefault(det, {})[scen] = res | {"case": case}
         print(json.dumps({det: {scen: out["results"][det][scen]}}), flush=True)
     print(json.dumps(out))
