@@ -53,6 +53,8 @@ class ColorRoadbedParams(BaseModel):
     track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
                            "(training line, window centre); 0 = straight ahead without a context")
     track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
+    track_lone_shift: float = Field(0.0, ge=0, le=1, description="share of the road width a lone tracked edge is "
+                                    "moved inwards for the centre; 0 = only a left-right pair is used")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -62,7 +64,8 @@ class ColorRoadbed:
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
         self.target: float | None = None
-        self.track = CentreTrack(self.p.track_age, self.p.track_confidence)
+        self.track = CentreTrack(self.p.track_age, self.p.track_confidence,
+                                 lone_shift=self.p.track_lone_shift)
 
     def _slide(self, vals: np.ndarray, rows: np.ndarray, wpx: np.ndarray, w: int, det: Detection,
                view: ScaledView) -> tuple[np.ndarray, np.ndarray]:

@@ -39,7 +39,8 @@ class CentreTrack:
     `max_age`: frames a side is kept after it was last seen (0 = tracking off). `min_confidence`:
     weaker fits are not tracked. `check_y`: where the two sides' spacing is checked against the
     expected road width (a pair closer than `min_share` or wider than `max_share` of it is not the
-    road's two edges: only the stronger one is used).
+    road's two edges: only the stronger one is used). A lone edge is moved `lone_shift` of the
+    road width inwards for the centre (0 = a lone edge is not used).
     """
 
     max_age: int = 2
@@ -47,6 +48,7 @@ class CentreTrack:
     check_y: float = 10.0
     min_share: float = 0.4
     max_share: float = 2.0
+    lone_shift: float = 0.0
     left: _Side = field(default_factory=_Side)
     right: _Side = field(default_factory=_Side)
 
@@ -94,7 +96,9 @@ class CentreTrack:
             if self.min_share * road_width <= gap <= self.max_share * road_width:
                 return (lf.coeffs + rf.coeffs) / 2.0
             lf, rf = (lf, None) if lf.strength >= rf.strength else (None, rf)
-        half = np.array([0.0, 0.0, road_width / 2.0])
+        half = np.array([0.0, 0.0, road_width * self.lone_shift])
+        if self.lone_shift <= 0:
+            return STRAIGHT.copy()
         if lf is not None:
             return lf.coeffs + half
         if rf is not None:

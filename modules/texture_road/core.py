@@ -58,6 +58,8 @@ class TextureRoadParams(TextureParams):
     track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
                            "(seed patch, row start); 0 = straight ahead without a context")
     track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
+    track_lone_shift: float = Field(0.0, ge=0, le=1, description="share of the road width a lone tracked edge is "
+                                    "moved inwards for the centre; 0 = only a left-right pair is used")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -111,7 +113,8 @@ class TextureRoad:
         self.p = params or TextureRoadParams()
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
-        self.track = CentreTrack(self.p.track_age, self.p.track_confidence)
+        self.track = CentreTrack(self.p.track_age, self.p.track_confidence,
+                                 lone_shift=self.p.track_lone_shift)
 
     def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
         p = self.p

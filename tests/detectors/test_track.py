@@ -19,7 +19,7 @@ def edge(c: float, pos: LinePosition, strength: float = 0.8, a: float = 0.0) -> 
 
 
 def test_centre_between_own_edges_then_straight_after_max_age() -> None:
-    t = CentreTrack(max_age=1)
+    t = CentreTrack(max_age=1, lone_shift=0.5)
     assert np.allclose(t.centre(None, 7.0), 0.0)  # no history: straight ahead
     t.update([edge(-4.0, L, a=0.01), edge(2.0, R, a=0.01)])
     assert np.allclose(t.centre(None, 7.0), [0.01, 0.0, -1.0])
@@ -30,9 +30,10 @@ def test_centre_between_own_edges_then_straight_after_max_age() -> None:
 
 
 def test_one_side_weak_fits_and_implausible_pairs() -> None:
-    t = CentreTrack()
+    t = CentreTrack(lone_shift=0.5)
     t.update([edge(-3.0, L), edge(2.0, R, strength=0.1)])  # the weak right edge is not tracked
     assert np.allclose(t.centre(None, 7.0), [0.0, 0.0, 0.5])  # left edge + half the road width
+    assert np.allclose(CentreTrack(left=t.left).centre(None, 7.0), 0.0)  # by default only pairs count
     t.reset()
     t.update([edge(-1.0, L, strength=0.5), edge(-0.5, R, strength=0.9)])  # 0.5 m apart: not a road
     assert np.allclose(t.centre(None, 7.0), [0.0, 0.0, -4.0])  # the stronger one alone
