@@ -20,7 +20,6 @@ import argparse
 import asyncio
 import json
 import math
-import signal
 import sys
 import time
 from collections.abc import Callable
@@ -42,6 +41,7 @@ from hal.sim.bicycle import (
 )
 from hal.vehicle.link import Addr, Link, Received, parse_addr
 from hal.vehicle.protocol import MsgType, WireBreadcrumbs, WireState, encode_state
+from hal.vehicle.signals import stop_event
 from modules.roadnet.ltp import LocalTangentPlane
 from topics.messages import TruePose
 from topics.runtime import Module
@@ -324,10 +324,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 async def _serve(proc: VehicleControllerProcess) -> int:
-    stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    stop = stop_event()
     try:
         host, port = await proc.open()
     except OSError as exc:

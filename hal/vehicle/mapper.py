@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import signal
 import sys
 from collections.abc import Iterable
 
@@ -28,6 +27,7 @@ from hal.vehicle.mapper_protocol import (
     query_from_body,
 )
 from hal.vehicle.protocol import MAX_POINTS, MsgType, ProtocolError
+from hal.vehicle.signals import stop_event
 from modules.roadnet import LaneId, Mdf, RoadGraph
 
 
@@ -109,10 +109,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 async def _serve(server: MapperServer) -> int:
-    stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    stop = stop_event()
     host, port = await server.open()
     print(json.dumps({"listening": [host, port]}), flush=True)
     await stop.wait()
