@@ -46,21 +46,21 @@ def parse_seconds(text: str) -> float:
     return t
 
 
-def positive(text: str) -> float:
+def _number(text: str, allow_zero: bool) -> float:
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    if v < 0 or (v == 0 and not allow_zero):
+        raise argparse.ArgumentTypeError(f"{text!r} must be {'>=' if allow_zero else '>'} 0")
     return v
+
+
+def positive(text: str) -> float:
+    """argparse type: a number > 0."""
+    return _number(text, allow_zero=False)
 
 
 def non_negative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
-    return v
+    """argparse type: a number >= 0."""
+    return _number(text, allow_zero=True)
