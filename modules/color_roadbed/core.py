@@ -14,7 +14,7 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView
@@ -22,12 +22,12 @@ from modules.detect_common.lines import Consistency, RansacSettings
 from modules.detect_common.refine import refine_ends
 from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
-from modules.detect_common.track import CentreTrack
+from modules.detect_common.track import CentreTrack, TrackParams
 from modules.lanegeom import CameraCalibration
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
 
-class ColorRoadbedParams(BaseModel):
+class ColorRoadbedParams(TrackParams):
     model_config = {"extra": "forbid"}
     name: str = Field("color_roadbed", description="detector name (LineFit.source)")
     plane: Literal["blue", "green", "red", "gray"] = Field("blue", description="colour plane searched")
@@ -50,11 +50,6 @@ class ColorRoadbedParams(BaseModel):
                                                                           min_points=5, count_norm=15, max_a=0.03,
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
-    track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
-                           "(training line, window centre); 0 = straight ahead without a context")
-    track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
-    track_lone_shift: float = Field(0.0, ge=0, le=1, description="share of the road width a lone tracked edge is "
-                                    "moved inwards for the centre; 0 = only a left-right pair is used")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -64,8 +59,7 @@ class ColorRoadbed:
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
         self.target: float | None = None
-        self.track = CentreTrack(self.p.track_age, self.p.track_confidence,
-                                 lone_shift=self.p.track_lone_shift)
+        self.track = CentreTrack.from_params(self.p)
 
     def _slide(self, vals: np.ndarray, rows: np.ndarray, wpx: np.ndarray, w: int, det: Detection,
                view: ScaledView) -> tuple[np.ndarray, np.ndarray]:

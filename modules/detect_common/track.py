@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from pydantic import BaseModel, Field
 
 from modules.lanegeom import Fit
 from topics.messages.lines import LinePosition, RoadContext
@@ -24,6 +25,17 @@ from topics.messages.lines import LinePosition, RoadContext
 _LEFT = (LinePosition.LEFT, LinePosition.LEFT_CURB)
 _RIGHT = (LinePosition.RIGHT, LinePosition.RIGHT_CURB)
 STRAIGHT = np.zeros(3)
+
+
+class TrackParams(BaseModel):
+    """The tracking parameters every region detector that carries its own centre shares."""
+
+    track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
+                           "(training line, window centre, seed patch, row start); 0 = straight ahead without "
+                           "a context")
+    track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
+    track_lone_shift: float = Field(0.0, ge=0, le=1, description="share of the road width a lone tracked edge is "
+                                    "moved inwards for the centre; 0 = only a left-right pair is used")
 
 
 @dataclass(slots=True)
@@ -51,6 +63,10 @@ class CentreTrack:
     lone_shift: float = 0.0
     left: _Side = field(default_factory=_Side)
     right: _Side = field(default_factory=_Side)
+
+    @classmethod
+    def from_params(cls, p: TrackParams) -> CentreTrack:
+        return cls(p.track_age, p.track_confidence, lone_shift=p.track_lone_shift)
 
     def update(self, fits: list[Fit]) -> None:
         """Take this frame's fits: the most confident one per side above `min_confidence`."""

@@ -19,7 +19,7 @@ from modules.detect_common.lines import Consistency, RansacSettings
 from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
 from modules.detect_common.texture import local_variance, road_mask
-from modules.detect_common.track import CentreTrack
+from modules.detect_common.track import CentreTrack, TrackParams
 from modules.lanegeom import CameraCalibration
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
@@ -40,7 +40,7 @@ class TextureParams(BaseModel):
     seed_half_width: float = Field(1.0, gt=0, description="m: seed patch half width about the centreline")
 
 
-class TextureRoadParams(TextureParams):
+class TextureRoadParams(TextureParams, TrackParams):
     name: str = Field("texture_road", description="detector name (LineFit.source)")
     far: float = Field(30.0, gt=0, description="m: rows farther than this are not grown")
     max_miss: int = Field(3, ge=0, description="rows whose seed pixel is not road that growth may step over")
@@ -55,11 +55,6 @@ class TextureRoadParams(TextureParams):
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     road_width: float = Field(7.2, gt=0, description="m: expected road width without a context (to centre on one edge)")
-    track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "
-                           "(seed patch, row start); 0 = straight ahead without a context")
-    track_confidence: float = Field(0.3, ge=0, le=1, description="own fits weaker than this are not tracked")
-    track_lone_shift: float = Field(0.0, ge=0, le=1, description="share of the road width a lone tracked edge is "
-                                    "moved inwards for the centre; 0 = only a left-right pair is used")
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
@@ -113,8 +108,7 @@ class TextureRoad:
         self.p = params or TextureRoadParams()
         self.rng = np.random.default_rng(self.p.seed)
         self.consistency = Consistency(self.p.consistency_weight, 0.5)
-        self.track = CentreTrack(self.p.track_age, self.p.track_confidence,
-                                 lone_shift=self.p.track_lone_shift)
+        self.track = CentreTrack.from_params(self.p)
 
     def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
         p = self.p
