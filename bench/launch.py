@@ -48,14 +48,19 @@ def bare_starts_one_by_one() -> float:
     return time.monotonic() - t0
 
 
-def up_once(tmp: Path, measure_idle_s: float = 0.0) -> dict[str, float]:
-    port = free_port()
+def write_manifest(tmp: Path, port: int) -> Path:
+    """N demo detectors at 10 Hz on one computer whose router listens on `port`."""
     man = tmp / f"bench{port}.yaml"
     man.write_text(yaml.safe_dump({
         "session": f"bench{port}",
         "computers": [{"name": "pc", "listen": [f"tcp/127.0.0.1:{port}"]}],
         "modules": [{"name": f"m{i}", "entry": "dexlaunch.demo:DemoDetector", "computer": "pc",
                      "params": {"rate_hz": 10}} for i in range(N)]}))
+    return man
+
+
+def up_once(tmp: Path, measure_idle_s: float = 0.0) -> dict[str, float]:
+    man = write_manifest(tmp, free_port())
     t0 = time.monotonic()
     proc = subprocess.Popen([sys.executable, "-m", "dexlaunch", "up", str(man), "--plain",
                              "--log-dir", str(tmp / "logs")], cwd=REPO, stdout=subprocess.PIPE,

@@ -49,52 +49,82 @@ def run(args: argparse.Namespace) -> int:
     import os
     from pathlib import Path
 
-    from dexlaunch.supervisor.forked import Zygote
-
     gc.disable()  # until the loop runs: the imports make no garbage worth collecting
     # Recorders store the session's manifest in every log's metadata (logs/recorder.py).
     os.environ.setdefault("DEX_MANIFEST", str(Path(args.manifest).resolve()))
-
-    zygote = None
-    if not args.no_zygote:
-        try:  # first thing: it imports the runtime while we read the manifest
-            zygote = Zygote.launch()
-        except OSError as exc:
-            print(f"dexlaunch: no zygote ({exc}); modules start as fresh interpreters")
+    holder: list[Zygote] = []
     try:
-        return _run(args, zygote)
+        return _run(args, holder)
     finally:
-        if zygote is not None:
+        for zygote in holder:
             zygote.close()
 
 
-def _check(args: argparse.Namespace, zygote: Zygote | None) -> tuple[Manifest, Zygote | None]:
-    """The manifest, checked in full; the zygote runs the checks that import modules' code.
+def _import_runtime() -> None:
+    """What the launcher needs (zenoh, the bus, the message models, numpy), which is also all
+    that a module needs but its entry: a zygote forked after this imports none of it again.
 
-    Meanwhile this process imports the supervisor (zenoh, the bus), on the other core.
-    Raises ManifestError.
+    OpenBLAS starts its threads when numpy loads, and a process with threads cannot be forked
+    safely: numpy loads with one, then the variable is put back for exec'd modules.
+    """
+    import os
+
+    blas = os.environ.get("OPENBLAS_NUM_THREADS")
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    try:
+        import dexlaunch.supervisor.launcher  # noqa: F401
+        import topics.runtime.__main__  # noqa: F401 - what each module runs
+    finally:
+        if blas is None:
+            del os.environ["OPENBLAS_NUM_THREADS"]
+        else:
+            os.environ["OPENBLAS_NUM_THREADS"] = blas
+
+
+def _fork_zygote() -> Zygote | None:
+    from dexlaunch.supervisor.forked import Zygote
+
+    try:
+        return Zygote.fork()
+    except OSError as exc:
+        print(f"dexlaunch: no zygote ({exc}); modules start as fresh interpreters")
+        return None
+
+
+def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
+    """The manifest, checked in full. The zygote, forked once the launcher has imported the
+    runtime, runs the checks that import the modules' code (and keeps it for every fork).
+
+    Puts the zygote in `holder` (for the caller to close); raises ManifestError.
     """
     from dexlaunch.manifest.entries import Finding, check_request
     from dexlaunch.manifest.load import read_manifest
+    from dexlaunch.trace import mark
 
     draft = read_manifest(args.manifest)
     reqs = draft.requests()
-    sent = zygote is not None and zygote.send_check(reqs)
-    import dexlaunch.supervisor.launcher  # noqa: F401 - the heavy part, while the zygote checks
-
-    found = zygote.wait_check() if zygote is not None and sent else None
+    mark("launcher: manifest read")
+    _import_runtime()
+    mark("launcher: runtime imported")
+    zygote = None if args.no_zygote else _fork_zygote()
+    mark("launcher: zygote forked")
+    found = None
+    if zygote is not None:
+        holder.append(zygote)
+        found = zygote.wait_check() if zygote.send_check(reqs) else None
+    mark("launcher: check answered")
     if found is None:
         if zygote is not None:  # it died or hung: check here, start modules by exec
             print("dexlaunch: the zygote did not answer; modules start as fresh interpreters")
             zygote.close()
-            zygote = None
+            holder.clear()
         draft.add_findings([check_request(r) for r in reqs])
     else:
         draft.add_findings([[Finding.from_json(f) for f in fs] for fs in found])
-    return draft.result(), zygote
+    return draft.result()
 
 
-def _run(args: argparse.Namespace, zygote: Zygote | None) -> int:
+def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     import asyncio
     import sys
     import tempfile
@@ -104,7 +134,7 @@ def _run(args: argparse.Namespace, zygote: Zygote | None) -> int:
     from dexlaunch.manifest import ManifestError
 
     try:
-        man, zygote = _check(args, zygote)
+        man = _check(args, holder)
     except ManifestError as exc:
         return report_manifest_error(exc, args.manifest)
     from dexlaunch.manifest.model import check_endpoint
@@ -132,7 +162,7 @@ def _run(args: argparse.Namespace, zygote: Zygote | None) -> int:
                      f"{len(place.modules)} modules; logs in {log_dir}")
     launcher = Launcher(place, log_dir=log_dir, emit=report.event, echo=report.echo,
                         display=report.run if isinstance(report, TableReport) else None,
-                        zygote=zygote)
+                        zygote=holder[0] if holder else None)
     import gc
 
     gc.freeze()  # the imported modules stay out of every later collection (idle CPU)

@@ -1,6 +1,5 @@
 """The launcher's side of the zygote: ask for a module process, then wait for it like a child.
 
-Stdlib only: `dexlaunch up` imports this before anything heavy.
 `ForkedProcess` offers what the slot uses of asyncio.subprocess.Process (pid, returncode,
 wait(), stdout), built on a pidfd (Linux 5.3+), so the launcher reaps the module it adopted.
 """
@@ -15,10 +14,11 @@ import os
 import select
 import signal
 import socket
-import subprocess
 import sys
 import time
 from typing import Any
+
+from dexlaunch.supervisor.zygote import serve, threads
 
 PR_SET_CHILD_SUBREAPER = 36
 PR_SET_PDEATHSIG = 1
@@ -70,16 +70,25 @@ def death_signal_preexec(parent: int) -> Any:
     return preexec
 
 
+def _subreaper() -> None:
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "PR_SET_CHILD_SUBREAPER failed")
+    if not hasattr(os, "pidfd_open"):
+        raise OSError("os.pidfd_open is not available")
+
+
 class Zygote:
     """One zygote process per launcher; `spawn()` is safe to call concurrently.
 
-    `launch()` is plain and stdlib-only so `dexlaunch up` calls it first thing: the zygote
-    imports the runtime while the launcher imports its own code and reads the manifest.
+    `fork()` makes the launcher itself the zygote's image: called once the launcher has
+    imported the runtime and read the manifest, and before it has a thread or a Zenoh session,
+    it costs one fork instead of a second interpreter importing it all again.
     """
 
-    def __init__(self, sock: socket.socket, proc: subprocess.Popen[bytes]) -> None:
+    def __init__(self, sock: socket.socket, pid: int) -> None:
         self._sock: socket.socket | None = sock
-        self._proc = proc
+        self.pid = pid
         self._ids = itertools.count(1)
         self._waiting: dict[int, asyncio.Future[int]] = {}
         self._ready: asyncio.Future[bool] | None = None
@@ -89,22 +98,36 @@ class Zygote:
         self._safe: bool | None = None  # single-threaded after importing the entries
 
     @classmethod
-    def launch(cls) -> Zygote:
-        libc = ctypes.CDLL(None, use_errno=True)
-        if libc.prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) != 0:
-            raise OSError(ctypes.get_errno(), "PR_SET_CHILD_SUBREAPER failed")
-        if not hasattr(os, "pidfd_open"):
-            raise OSError("os.pidfd_open is not available")
+    def fork(cls) -> Zygote:
+        """Fork this process as the zygote; OSError when it is not single-threaded."""
+        _subreaper()
+        if (n := threads()) > 1:
+            raise OSError(f"the launcher has {n} threads; forking it is not safe")
+        parent = os.getpid()
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
-        env = dict(os.environ)
-        env.setdefault("OPENBLAS_NUM_THREADS", "1")  # a single-threaded zygote forks safely
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "dexlaunch.supervisor.zygote", str(theirs.fileno()),
-             str(os.getpid())], pass_fds=[theirs.fileno()], env=env, start_new_session=True,
-            stdin=subprocess.DEVNULL, preexec_fn=death_signal_preexec(os.getpid()))
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # the zygote: never return into the launcher's code
+            code = 1
+            try:
+                ours.close()
+                os.setsid()  # a terminal's Ctrl-C is for the launcher, which then closes us
+                death_signal_preexec(parent)()
+                devnull = os.open(os.devnull, os.O_RDONLY)
+                os.dup2(devnull, 0)
+                os.close(devnull)
+                serve(theirs.fileno(), parent)
+                code = 0
+            except BaseException:  # noqa: BLE001 - say why, as an interpreter would
+                import traceback
+
+                traceback.print_exc()
+            finally:
+                os._exit(code)
         theirs.close()
         ours.setblocking(False)
-        return cls(ours, proc)
+        return cls(ours, pid)
 
     def send_check(self, modules: list[dict[str, Any]]) -> bool:
         """Ask the zygote to run the manifest checks that need the modules' code.
@@ -233,8 +256,22 @@ class Zygote:
                 pass
             self._sock.close()  # the zygote reads EOF and exits
             self._sock = None
+        if self.pid and not _reaped(self.pid, 2.0):
+            os.kill(self.pid, signal.SIGKILL)
+            _reaped(self.pid, None)
+        self.pid = 0
+
+
+def _reaped(pid: int, timeout: float | None) -> bool:
+    """Wait for our child `pid` (up to `timeout` s; None: for ever); True once it is reaped."""
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while True:
         try:
-            self._proc.wait(timeout=2)
-        except subprocess.TimeoutExpired:
-            self._proc.kill()
-            self._proc.wait()
+            done, _status = os.waitpid(pid, 0 if deadline is None else os.WNOHANG)
+        except ChildProcessError:
+            return True  # reaped already
+        if done:
+            return True
+        if deadline is not None and time.monotonic() > deadline:
+            return False
+        time.sleep(0.005)

@@ -23,6 +23,7 @@ from typing import IO, Any
 from dexlaunch.manifest.model import Computer, Manifest, ModuleSpec
 from dexlaunch.supervisor.forked import Zygote
 from dexlaunch.supervisor.slot import Slot
+from dexlaunch.trace import mark
 from topics.bus import Bus, BusConfig
 from topics.bus.subscriber import declare_decoding
 from topics.messages import LaunchCommand, LaunchControl, ModuleState, ModuleStatus
@@ -207,6 +208,7 @@ class Launcher:
             self.emit(None, f"error: cannot open the router on {', '.join(self.place.listen)}: "
                       f"{reason} (is another launcher of this computer running?)")
             return 1
+        mark("launcher: router open")
         self._make_slots()
         self._declare(self.bus, loop)
         self.emit(None, f"router on {', '.join(self.place.listen)}"

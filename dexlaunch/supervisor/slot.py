@@ -18,6 +18,7 @@ from dexlaunch.manifest.model import ModuleSpec
 from dexlaunch.supervisor.child import describe_exit, signal_group, spawn
 from dexlaunch.supervisor.forked import ForkedProcess, Zygote
 from dexlaunch.supervisor.policy import RestartTracker
+from dexlaunch.trace import cpu_ms, mark, tracing
 from topics.bus import BusConfig
 from topics.messages import ModuleStatus
 
@@ -71,6 +72,8 @@ class Slot:
         it is published before the routes to the launcher are up)."""
         if self.state == "starting" and self.pid:
             self.state = "running"
+            if tracing():  # the module's CPU (all its threads) until its token was seen
+                mark(f"launcher: token {self.spec.name} cpu={cpu_ms(self.pid):.1f}")
             self.emit(self, f"running (pid {self.pid})")
 
     def check_watchdog(self, now: float) -> None:
@@ -165,7 +168,9 @@ class Slot:
         self.beat = -1
         self._watchdog_fired = ""
         self.started = time.monotonic()
+        mark(f"launcher: spawn {self.spec.name}")
         self.proc = await spawn(self.spec, self.bus, self.tracker.total, self.zygote)
+        mark(f"launcher: pid {self.spec.name}")
         self.emit(self, f"started pid {self.proc.pid}")
 
     async def _wait_exit(self) -> tuple[int, str]:

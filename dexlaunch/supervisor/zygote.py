@@ -2,17 +2,18 @@
 
 Importing the runtime (numpy, pydantic, the message models, zenoh) costs each module about
 0.3 s of CPU; twelve modules starting at once on two cores spent seconds only importing. The
-zygote imports it once, single-threaded (OPENBLAS_NUM_THREADS=1, no Zenoh session, no event
-loop), and forks a process per request, which then imports only its own entry point. openpilot's
-manager pre-imports its Python processes for the same reason (thesis 5.1 asks for a fast
-DEXLAUNCH; this is how we get one).
+launcher imports it anyway (it needs all of it but the entries), so the zygote is a fork of the
+launcher made right after those imports (`forked.Zygote.fork`): single-threaded
+(OPENBLAS_NUM_THREADS=1 while numpy loads), no Zenoh session, no event loop. It forks a
+process per request, which then imports nothing. openpilot's manager pre-imports its Python
+processes for the same reason (thesis 5.1 asks for a fast DEXLAUNCH; this is how we get one).
 
 Each module is still its own OS process and the launcher's own child: the zygote double-forks
 and the launcher is a child subreaper (PR_SET_CHILD_SUBREAPER), so the module is reparented to
 the launcher, which waits for it through a pidfd. The module makes itself a session leader and
 sets PR_SET_PDEATHSIG=SIGKILL once its parent is the launcher: it dies with the launcher.
 
-Protocol (SOCK_SEQPACKET): the zygote says {"ready"} once it has imported the runtime. The
+Protocol (SOCK_SEQPACKET): the zygote says {"ready"} once it serves. The
 launcher may send {"check": [module, ...]} (`dexlaunch.manifest.entries.module_request`): the
 zygote imports every entry module (a camera detector's cv2 alone costs 0.25 s), validates its
 parameters and topic names, and answers {"checked": [[finding, ...], ...], "threads"}; so the
@@ -34,11 +35,14 @@ import time
 
 PR_SET_PDEATHSIG = 1
 PR_SET_NAME = 15
+ZYGOTE_NAME = "dex-zygote"  # its name in top and `ps -o comm` (modules are dex:<module>)
 
 
 def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
     """In the module process: become the launcher's, rewire stdio, run the runtime."""
     sock.close()
+    from dexlaunch.trace import mark
+    mark("child start")
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote ignores it; a module must not
     deadline = time.monotonic() + 5.0
     while os.getppid() != launcher and time.monotonic() < deadline:
@@ -69,10 +73,12 @@ def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
     gc.enable()
     code = 1
     try:
+        from dexlaunch.trace import mark
         from topics.runtime.__main__ import main
 
+        mark(f"module {name}: forked")
         sys.argv = ["python -m topics.runtime", *req["argv"]]
-        code = main(req["argv"])
+        code = main(req["argv"], mark=lambda what: mark(f"module {name}: {what}"))
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     except BaseException:  # noqa: BLE001 - report like an interpreter would, then exit
@@ -117,12 +123,17 @@ def check(reqs: list[dict]) -> dict:
 
 
 def serve(fd: int, launcher: int) -> None:
+    """The zygote's loop, in a fork of the launcher `launcher` (until the launcher closes `fd`)."""
+    import ctypes
+
+    from dexlaunch.trace import mark
+
+    ctypes.CDLL(None).prctl(PR_SET_NAME, ctypes.c_char_p(ZYGOTE_NAME.encode()), 0, 0, 0)
     sock = socket.socket(fileno=fd)
     # The intermediate processes are reaped by the kernel: the next fork need not wait for one.
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)
     gc.disable()  # imports make no garbage worth collecting; each collection costs CPU
-    import topics.bus  # noqa: F401
-    import topics.runtime.__main__  # noqa: F401 - the point of the zygote
+    import topics.runtime.__main__  # noqa: F401 - imported by the launcher already
 
     try:
         sock.send(json.dumps({"ready": True}).encode())
@@ -141,12 +152,14 @@ def serve(fd: int, launcher: int) -> None:
             continue
         if "check" in req:
             sock.send(json.dumps(check(req["check"]), default=repr).encode())
+            mark("zygote: checked")
             continue
         sys.stdout.flush()
         sys.stderr.flush()
         # The module's collector would write to every object's header, copying the pages it
         # shares with us: it only looks at what the module itself makes.
         gc.freeze()
+        mark("zygote: fork")
         mid = os.fork()
         if mid == 0:
             pid = os.fork()
@@ -158,6 +171,3 @@ def serve(fd: int, launcher: int) -> None:
                 os._exit(0)
         os.close(fds[0])
 
-
-if __name__ == "__main__":
-    serve(int(sys.argv[1]), int(sys.argv[2]))

@@ -4,10 +4,11 @@
 from __future__ import annotations
 
 import os
-import sys
+from pathlib import Path
 
 from pydantic import BaseModel
 
+from dexlaunch.supervisor.zygote import ZYGOTE_NAME
 from topics.runtime import Module
 
 PROBE_VAR = "DEX_IMPORT_PROBE"
@@ -16,7 +17,7 @@ KILL_ZYGOTE_VAR = "DEX_IMPORT_PROBE_KILL_ZYGOTE"  # set: a zygote that imports t
 if path := os.environ.get(PROBE_VAR):
     with open(path, "a") as f:
         f.write(f"{os.getpid()}\n")
-if os.environ.get(KILL_ZYGOTE_VAR) and sys.argv[0].endswith("zygote.py"):
+if os.environ.get(KILL_ZYGOTE_VAR) and Path("/proc/self/comm").read_text().strip() == ZYGOTE_NAME:
     os._exit(3)
 
 

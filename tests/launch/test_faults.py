@@ -150,6 +150,8 @@ modules:
 def test_modules_still_restart_when_the_zygote_is_gone(tmp_path: Path) -> None:
     import psutil
 
+    from dexlaunch.supervisor.zygote import ZYGOTE_NAME
+
     ep = f"tcp/127.0.0.1:{free_port()}"
     man = write_manifest(tmp_path / "zyg.yaml", "zyg", [{"name": "pc", "listen": [ep]}], [
         {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
@@ -159,8 +161,7 @@ def test_modules_still_restart_when_the_zygote_is_gone(tmp_path: Path) -> None:
         assert la.wait_line("pc/tick: running", 20), la.text()
         modules = {p for ps in la.started().values() for p in ps}
         zygotes = [c for c in psutil.Process(la.proc.pid).children()
-                   if "dexlaunch.supervisor.zygote" in " ".join(c.cmdline())
-                   and c.pid not in modules]  # forked modules keep the zygote's command line
+                   if c.name() == ZYGOTE_NAME and c.pid not in modules]
         assert len(zygotes) == 1
         zygotes[0].kill()
         assert wait_until(lambda: not running(zygotes[0].pid), 5)
@@ -228,3 +229,29 @@ def test_a_zygote_that_dies_checking_leaves_the_check_to_the_launcher(tmp_path: 
     assert re.search(r"pc/p: running \(pid \d+\)", out.stdout), out.stdout
     # The zygote (died), the launcher (checked), the module (a fresh interpreter).
     assert len(probe.read_text().splitlines()) == 3
+
+
+def test_a_launcher_with_threads_forks_no_zygote() -> None:
+    """Forking a process that has threads is not safe: the zygote is a fork of the launcher
+    only while the launcher is single-threaded; otherwise fork() refuses, with the reason."""
+    import subprocess
+
+    from tests.conftest import REPO
+    from tests.launch.helpers import PY
+
+    code = """
+import threading
+from dexlaunch.supervisor.forked import Zygote
+ev = threading.Event()
+threading.Thread(target=ev.wait, daemon=True).start()
+try:
+    Zygote.fork()
+except OSError as exc:
+    print("refused:", exc)
+else:
+    print("forked")
+ev.set()
+"""
+    out = subprocess.run([PY, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=30)
+    assert out.stdout.strip() == "refused: the launcher has 2 threads; forking it is not safe", \
+        out.stdout + out.stderr

@@ -11,6 +11,7 @@ import asyncio
 import json
 import logging
 import sys
+from collections.abc import Callable
 
 from pydantic import ValidationError
 
@@ -29,7 +30,9 @@ def _pairs(items: list[str], what: str) -> dict[str, str]:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = None) -> int:
+    """`mark(what)`: called at each step of the start-up (dexlaunch's timeline)."""
+    mark = mark or (lambda _what: None)
     ap = argparse.ArgumentParser(prog="python -m topics.runtime", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("entry", help="package.module:Class of a topics.runtime.Module subclass")
@@ -57,7 +60,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: parameters of {args.entry}: {exc}", file=sys.stderr)
         return 2
     timeouts = {k: float(v) for k, v in _pairs(args.timeout, "timeout").items()}
+    mark("entry loaded")
     bus = Bus(BusConfig.from_env())
+    mark("session open")
     module = cls(args.name or cls.__name__, params, bus, computer=args.computer,
                  remaps=_pairs(args.remap, "remap"), timeouts=timeouts, restarts=args.restarts)
     try:
