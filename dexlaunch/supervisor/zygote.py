@@ -25,31 +25,44 @@ SCM_RIGHTS fd; the forked module answers {"id", "pid"}.
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import json
 import os
 import signal
 import socket
 import sys
-import time
+
+from dexlaunch.trace import mark
 
 PR_SET_PDEATHSIG = 1
 PR_SET_NAME = 15
 ZYGOTE_NAME = "dex-zygote"  # its name in top and `ps -o comm` (modules are dex:<module>)
 
 
+def _wait_reparented(libc: ctypes.CDLL, launcher: int, timeout_s: float = 5.0) -> None:
+    """Wait until the intermediate process has exited and we are the launcher's child.
+
+    The kernel sends the parent-death signal after the reparenting, so the wait is one
+    blocking call (polling getppid cost about 1.5 ms of CPU per module on a loaded machine).
+    """
+    sig = signal.SIGUSR2
+    signal.pthread_sigmask(signal.SIG_BLOCK, {sig})
+    libc.prctl(PR_SET_PDEATHSIG, sig, 0, 0, 0)
+    if os.getppid() != launcher:  # else the intermediate is gone already
+        signal.sigtimedwait({sig}, timeout_s)
+    libc.prctl(PR_SET_PDEATHSIG, 0, 0, 0, 0)
+    signal.sigtimedwait({sig}, 0)  # one that came after the check, so it is not left pending
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {sig})
+
+
 def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
     """In the module process: become the launcher's, rewire stdio, run the runtime."""
     sock.close()
-    from dexlaunch.trace import mark
     mark("child start")
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote ignores it; a module must not
-    deadline = time.monotonic() + 5.0
-    while os.getppid() != launcher and time.monotonic() < deadline:
-        time.sleep(0.0005)  # the intermediate process is exiting; we are being reparented
-    import ctypes
-
     libc = ctypes.CDLL(None)
+    _wait_reparented(libc, launcher)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     argv = req["argv"]
     name = argv[argv.index("--name") + 1] if "--name" in argv[:-1] else "module"
@@ -73,7 +86,6 @@ def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
     gc.enable()
     code = 1
     try:
-        from dexlaunch.trace import mark
         from topics.runtime.__main__ import main
 
         mark(f"module {name}: forked")
@@ -124,10 +136,6 @@ def check(reqs: list[dict]) -> dict:
 
 def serve(fd: int, launcher: int) -> None:
     """The zygote's loop, in a fork of the launcher `launcher` (until the launcher closes `fd`)."""
-    import ctypes
-
-    from dexlaunch.trace import mark
-
     ctypes.CDLL(None).prctl(PR_SET_NAME, ctypes.c_char_p(ZYGOTE_NAME.encode()), 0, 0, 0)
     sock = socket.socket(fileno=fd)
     # The intermediate processes are reaped by the kernel: the next fork need not wait for one.
