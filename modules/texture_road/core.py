@@ -3,11 +3,16 @@
 The image is classified by a texture measure (local variance, see detect_common.texture for
 why); horizontal lines are grown from the road seed upward from the bottom of the image, each
 spreading left and right until it meets the texture boundary; growing stops at the first row
-whose seed pixel is no longer road. The left and right endpoints go to the local frame and
-through RANSAC: one 2nd-order fit per side.
+whose seed pixel is no longer road. Each row end is placed where the texture crosses halfway
+from the road's level to the outside's, then moved out a little (texture_road.ends); the left
+and right endpoints go to the local frame and through RANSAC: one 2nd-order fit per side, whose
+confidence (RANSAC quality, stability over time) is lowered where the ends border paint or a
+curb rather than rough ground.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -21,6 +26,7 @@ from modules.detect_common.sides import fit_sides
 from modules.detect_common.texture import local_variance, road_mask
 from modules.detect_common.track import CentreTrack, TrackParams
 from modules.lanegeom import CameraCalibration
+from modules.texture_road.ends import beyond_contrast, confidence_factor, measure_ends, place_ends
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
 
@@ -46,8 +52,18 @@ class TextureRoadParams(TextureParams, TrackParams):
     max_miss: int = Field(3, ge=0, description="rows whose seed pixel is not road that growth may step over")
     min_boundary: int = Field(6, ge=1, description="px of non-road beyond a row end for it to count as the boundary")
     half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
-    outset: float = Field(1.0, ge=0, description="px each row end is moved out: the variance window reads road next to "
-                          "the boundary as rough, by 0-3 px depending on the contrast of the two textures")
+    # Tighter than TextureParams' 2 / 0.3 (kept for the Side Camera): on hal.sim those made the
+    # whole image road (grass reads 1-2 log units rougher, the seed spread is 0.4-1.2).
+    k_sigma: float = Field(1.0, ge=0, description="road if texture <= seed mean + k_sigma * seed std + margin")
+    margin: float = Field(0.5, ge=0, description="log-variance margin over the seed statistics")
+    refine: int = Field(3, ge=0, description="px: each row end is placed within this many px where the row's linear "
+                        "texture crosses halfway from the road's level to the outside's (0 = the mask's end)")
+    outset: float = Field(2.25, ge=0, description="px each row end then moves out: hal.sim's overgrown edges read rough "
+                          "inside the visible pavement edge (see texture_road.ends)")
+    contrast_full: float = Field(1.5, ge=0, description="log-texture contrast beyond a side's row ends up to which it "
+                                 "keeps its full confidence (grass, brush: 1-2)")
+    contrast_zero: float = Field(3.5, ge=0, description="contrast at which it keeps none (paint, curbs, barriers: 3-4); "
+                                 "at most contrast_full = not used")
     endpoint_window: int = Field(7, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.25, cutoff_far=0.5,
@@ -62,6 +78,13 @@ def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy:
              seed_rows: int = 0) -> tuple[np.ndarray, ScaledView]:
     """(road mask of the working image, its view). The road seed is either ground sample
     points `seed_xy` (n, 2), or the middle half of the bottom `seed_rows` rows of the image."""
+    mask, view, _ = classify_texture(bgr, cal, p, seed_xy, seed_rows)
+    return mask, view
+
+
+def classify_texture(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy: np.ndarray | None,
+                     seed_rows: int = 0) -> tuple[np.ndarray, ScaledView, np.ndarray]:
+    """`classify`, also returning the texture image (log local variance) it thresholded."""
     h0, w0 = bgr.shape[:2]
     small = cv2.resize(bgr, (max(8, w0 // p.downsample), max(8, h0 // p.downsample)), interpolation=cv2.INTER_AREA)
     tex = local_variance(plane(small, p.plane), p.window)
@@ -78,7 +101,7 @@ def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy:
         if seed.sum() < 5:
             seed = _nearest_ground(view, w, h, seed_xy)
     mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean, p.row_band)
-    return mask, view
+    return mask, view, tex
 
 
 def _nearest_ground(view: ScaledView, w: int, h: int, seed_xy: np.ndarray) -> np.ndarray:
@@ -114,12 +137,11 @@ class TextureRoad:
         p = self.p
         width = ctx.lane_width * ctx.num_lanes if ctx is not None else p.road_width
         centre = self.track.centre(ctx, width)
-        mask, view = classify(bgr, cal, p, seed_points(p, centre))
+        mask, view, tex = classify_texture(bgr, cal, p, seed_points(p, centre))
         h, w = mask.shape
         det = Detection()
-        left, right = [], []
+        left, right, runs = [], [], []
         misses = 0
-        out = p.outset
         # Rows from the bottom up; each starts at the centreline's column on that row.
         jj = np.arange(h - 1, -1, -1)
         ys = view.to_ground(np.column_stack([np.full(h, w / 2.0), jj]))[:, 1]
@@ -145,15 +167,23 @@ class TextureRoad:
             hi = off[off > c0]
             a = int(lo.max()) + 1 if lo.size else 0
             b = int(hi.min()) - 1 if hi.size else w - 1
-            det.curves.append(view.to_full(np.array([[a, j], [b, j]], float)))
+            runs.append((a, j, b, j))
             # A boundary is rough ground beyond the end, not a small hole in the road.
             if a > 0 and not row[max(0, a - p.min_boundary): a].any():
-                left.append((a - 0.5 - out, j))
+                left.append((a - 0.5, j, a, b))
             if b < w - 1 and not row[b + 1: b + 1 + p.min_boundary].any():
-                right.append((b + 0.5 + out, j))
-        fit_sides(det, view, np.array(left).reshape(-1, 2), np.array(right).reshape(-1, 2), settings=p.ransac,
+                right.append((b + 0.5, j, a, b))
+        if runs:  # each grown row, for the overlay (one conversion for all)
+            det.curves = list(view.to_full(np.array(runs, float).reshape(-1, 2)).reshape(-1, 2, 2))
+        sides = {LinePosition.LEFT: measure_ends(left, tex, -1, p.window, p.min_boundary),
+                 LinePosition.RIGHT: measure_ends(right, tex, +1, p.window, p.min_boundary)}
+        left_ij, right_ij = (place_ends(m, tex, p.refine, p.outset) for m in sides.values())
+        fit_sides(det, view, left_ij, right_ij, settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT, LinePosition.RIGHT), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
+        # Sides bordering paint, a curb or a barrier rather than rough ground lose confidence.
+        factor = {pos: confidence_factor(beyond_contrast(m), p.contrast_full, p.contrast_zero) for pos, m in sides.items()}
+        det.fits = [replace(f, strength=f.strength * factor[f.position]) for f in det.fits]
         self.track.update(det.fits)
         return det
