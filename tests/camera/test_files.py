@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 
 import pytest
 
 from hal.camera import CameraError, CameraNotFound, EndOfStream, SpecError, open_camera
+from hal.camera.files.playback import CloseSignal
 from hal.camera.files.timestamps import StampRow
 from tests.camera.recordings import value_of, write_avi, write_pngs
 from tests.conftest import DATA
@@ -124,3 +126,28 @@ def test_image_folder_errors(tmp_path: Path) -> None:
     with pytest.raises(CameraError, match="disappeared"):
         cam.read()
     cam.close()
+
+
+def test_close_ends_a_long_wait_at_once(tmp_path: Path) -> None:
+    # A sidecar with a 30 s gap: the second read waits for it until close() from another thread.
+    rows = [StampRow(0, 1_000 * MS), StampRow(1, 31_000 * MS)]
+    cam = open_camera(f"file:{write_avi(tmp_path / 'gap.avi', 2, rows=rows)}")
+    cam.read()
+    closer = threading.Timer(0.2, cam.close)
+    t = time.monotonic()
+    closer.start()
+    try:
+        with pytest.raises(EndOfStream, match="closed"):
+            cam.read()
+    finally:
+        closer.cancel()
+        cam.close()
+    assert time.monotonic() - t < 10.0  # woken by close(), far before the 30 s slot
+
+
+def test_close_signal() -> None:
+    sig = CloseSignal()
+    assert sig.wait(0.01) is False and sig.wait(0) is False
+    sig.set()
+    sig.set()  # twice is fine
+    assert sig.wait(5.0) is True and sig.wait(0) is True  # stays set

@@ -1,7 +1,17 @@
 """Zenoh session configuration (DESIGN.md "Bus semantics", notes/zenoh.md "Configuration").
 
-Peer mode on explicit endpoints, multicast scouting off unless asked for, a short lease so a
-frozen peer is seen gone in about a second, and `scouting/delay` 0 so `open()` is fast.
+Peer mode on explicit endpoints, multicast scouting off unless asked for, `scouting/delay` 0 so
+`open()` is fast, and a 2 s lease so a frozen peer is seen gone in about two seconds (a crashed
+one in milliseconds: its sockets close).
+
+What a module process costs while idle is mostly Zenoh waking up: on this 2-core VM a thread
+wake-up costs about 40 us of CPU, and each link to another peer wakes both ends for every
+keep-alive (lease / keep_alive apart, sent only when the link carries nothing else). Gossip links
+every peer on a host to every other, so that cost grows with the number of modules:
+- the lease is 2 s with 4 keep-alives a lease (Zenoh's advice): half the keep-alives of a 1 s
+  lease, and a keep-alive may now be 1.5 s late before a busy machine drops a healthy link;
+- Zenoh runs on one tokio worker (`ZENOH_RUNTIME`, below) instead of six threads in five
+  runtimes, so a keep-alive or a frame is one wake-up, not a hand-off between threads.
 """
 
 from __future__ import annotations
@@ -15,6 +25,16 @@ import zenoh
 #: Environment variable through which the launcher hands its modules their bus config (JSON).
 ENV_BUS = "DEX_BUS"
 
+#: zenoh-runtime reads this (RON) once per process, when the first session starts its runtimes.
+ENV_ZENOH_RUNTIME = "ZENOH_RUNTIME"
+#: All five runtimes (app, acc, tx, rx, net) handed to one worker thread. Measured on 2 cores,
+#: six idle peers each linked to the others: 5.8 -> 4.1 ms CPU/s per idle process (lease 1 s),
+#: 3.6 -> 2.8 ms/s (lease 2 s); wake-ups a second about halved. Zenoh calls our subscriber
+#: callbacks on that worker, which is fine because they never block: they decode and hand on
+#: (topics/bus/subscriber.py). A callback that waited on the bus would stall its own process.
+ONE_WORKER = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
+              "rx: (handover: app), net: (handover: app))")
+
 
 @dataclass
 class BusConfig:
@@ -24,7 +44,8 @@ class BusConfig:
     multicast: bool = False
     gossip: bool = True
     shm: bool = True  # Zenoh's shared-memory transport between peers on one host
-    lease_ms: int = 1000  # a frozen peer is seen gone after about one lease
+    lease_ms: int = 2000  # a frozen peer is seen gone after about one lease
+    keep_alive: int = 4  # keep-alives a lease on an idle link
 
     def to_json(self) -> str:
         return json.dumps(self.__dict__)
@@ -43,6 +64,9 @@ class BusConfig:
     def zenoh_config(self) -> zenoh.Config:
         if self.mode not in ("peer", "router", "client"):
             raise ValueError(f"bus mode must be peer, router or client, not {self.mode!r}")
+        if self.keep_alive < 1 or self.lease_ms < self.keep_alive:
+            raise ValueError(f"bus lease_ms {self.lease_ms} with keep_alive {self.keep_alive}: "
+                             "need keep_alive >= 1 and lease_ms >= keep_alive")
         c = zenoh.Config()
         c.insert_json5("mode", json.dumps(self.mode))
         c.insert_json5("listen/endpoints", json.dumps(self.listen))
@@ -51,6 +75,7 @@ class BusConfig:
         c.insert_json5("scouting/gossip/enabled", json.dumps(self.gossip))
         c.insert_json5("scouting/delay", "0")
         c.insert_json5("transport/link/tx/lease", str(self.lease_ms))
+        c.insert_json5("transport/link/tx/keep_alive", str(self.keep_alive))
         c.insert_json5("transport/shared_memory/enabled", json.dumps(self.shm))
         if self.connect:
             # Retry quietly instead of failing when a peer starts a moment later.
@@ -59,7 +84,19 @@ class BusConfig:
         return c
 
 
+def default_runtime() -> None:
+    """Give this process ONE_WORKER unless ZENOH_RUNTIME is already set.
+
+    It only takes effect before the process's first session: zenoh-runtime reads the variable
+    when it first builds a runtime (at `zenoh.open`, not at import), so a zygote that imported
+    zenoh but opened nothing still forks children that get it. An empty value would make Zenoh
+    panic, so it counts as unset. Children started later inherit the value.
+    """
+    if not os.environ.get(ENV_ZENOH_RUNTIME):
+        os.environ[ENV_ZENOH_RUNTIME] = ONE_WORKER
+
+
 def open_session(config: BusConfig | None = None) -> zenoh.Session:
     cfg = config or BusConfig.from_env()
+    default_runtime()
     return zenoh.open(cfg.zenoh_config())
-

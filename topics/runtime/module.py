@@ -205,9 +205,16 @@ class Module:
         )
 
     async def _status_loop(self, pub: Publisher) -> None:
+        # Sleep to absolute deadlines, so the heartbeat stays at 1 Hz however long status() takes.
+        period = self.STATUS_PERIOD_S
+        nxt = time.monotonic()
         while True:
             pub.put(self.status())
-            await asyncio.sleep(self.STATUS_PERIOD_S)
+            nxt += period
+            now = time.monotonic()
+            if nxt < now:
+                nxt = now  # the loop was blocked: beat now, do not catch up with a burst
+            await asyncio.sleep(nxt - now)
 
     async def run(self) -> None:
         """Set up, run until SIGTERM/SIGINT or request_stop(), then shut down cleanly."""

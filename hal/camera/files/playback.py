@@ -19,6 +19,35 @@ from hal.camera.spec import CameraSpec
 from topics.messages import PixelEncoding
 
 
+class CloseSignal:
+    """Set once, from any thread, to end a `wait` at once.
+
+    A held lock that `set` releases: waiting on it costs one futex wait. A threading.Event
+    waits through a Condition (two more locks and Python code): 76 against 50 us of CPU a wait
+    on our 2-core VM, once a frame. time.sleep (41 us) could not be cut short by close().
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._lock.acquire()
+
+    def wait(self, timeout_s: float) -> bool:
+        """True when set (now or during the wait), False after `timeout_s`."""
+        if not self._lock.acquire(True, max(0.0, timeout_s)):
+            return False
+        self._release()  # leave it set for the next wait
+        return True
+
+    def set(self) -> None:
+        self._release()
+
+    def _release(self) -> None:
+        try:
+            self._lock.release()
+        except RuntimeError:
+            pass  # already set
+
+
 class PlaybackCamera(ABC):
     """Plays `timeline` frames; subclasses decode frame `index` in `_load` (BGR, h x w x 3).
 
@@ -35,7 +64,7 @@ class PlaybackCamera(ABC):
         self.dropped = 0
         self.k = 0
         self.pacer = Pacer(late_ns=timeline.period_ns)
-        self._closed = threading.Event()
+        self._closed = CloseSignal()
         self.info = CameraInfo(0, 0, timeline.fps, PixelEncoding.BGR8, description=spec.text)
 
     @abstractmethod
@@ -54,7 +83,7 @@ class PlaybackCamera(ABC):
         due_ns = time.monotonic_ns()
         if self.pace:
             rel = self.pacer.release(self.timeline.offset_ns(self.k), time.monotonic_ns())
-            # Wait on an event, not sleep, so close() ends a long wait at once.
+            # Wait on the close signal, not sleep, so close() ends a long wait at once.
             if rel.wait_ns and self._closed.wait(rel.wait_ns / 1e9):
                 raise EndOfStream(f"camera {self.spec.text}: closed")
             due_ns = rel.due_ns
