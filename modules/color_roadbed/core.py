@@ -10,12 +10,14 @@ RANSAC; the lines are always road edges, so they get curb positions.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Literal
 
 import cv2
 import numpy as np
 from pydantic import Field
 
+from modules.color_roadbed.ends import road_beyond, step_ends
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView
 from modules.detect_common.lines import Consistency, RansacSettings
@@ -23,7 +25,7 @@ from modules.detect_common.refine import refine_ends
 from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
 from modules.detect_common.track import CentreTrack, TrackParams
-from modules.lanegeom import CameraCalibration
+from modules.lanegeom import CameraCalibration, Fit
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
 
@@ -41,9 +43,21 @@ class ColorRoadbedParams(TrackParams):
     min_visible: float = Field(0.5, gt=0, le=1, description="share of a window that must lie inside the image")
     blur: int = Field(3, ge=0, description="Gaussian low-pass kernel on the small image, px")
     probe: int = Field(3, ge=1, description="px beyond each window end compared with the window")
-    min_contrast: float = Field(12.0, ge=0, description="grey levels the outside must score worse than the inside "
+    min_contrast: float = Field(21.0, ge=0, description="grey levels the outside must score worse than the inside "
                                 "for the end to be an edge (endpoint filtering)")
     refine: int = Field(1, ge=0, description="px around each window end searched for the sub-pixel boundary; 0 = off")
+    end_search: float = Field(1.0, ge=0, description="m either side of each window end searched for the row's own "
+                              "road boundary (ends.py); 0 = the window's ends")
+    end_search_px: int = Field(12, ge=1, description="px cap of that search")
+    max_inside: float = Field(15.0, ge=0, description="target mode with end_search: grey levels the road side of an "
+                              "end may differ from the target on average; 0 = no limit")
+    beyond_reach: float = Field(4.0, ge=0, description="m beyond each end searched for the row looking like the "
+                                "window again (a band such as a sidewalk, not the road's end)")
+    beyond_run: float = Field(0.6, gt=0, description="m of window-like row beyond an end that count")
+    band_weight: float = Field(1.0, ge=0, le=1, description="share of confidence lost by a fit all of whose ends "
+                               "have window-like row beyond them")
+    lone_weight: float = Field(1.0, ge=0, le=1, description="share of confidence lost by a fit all of whose ends "
+                               "have a row whose other end is in the image but no edge")
     endpoint_window: int = Field(5, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.3, cutoff_far=0.6,
@@ -62,7 +76,7 @@ class ColorRoadbed:
         self.track = CentreTrack.from_params(self.p)
 
     def _slide(self, vals: np.ndarray, rows: np.ndarray, wpx: np.ndarray, w: int, det: Detection,
-               view: ScaledView) -> tuple[np.ndarray, np.ndarray]:
+               view: ScaledView, width_m: float) -> tuple[np.ndarray, np.ndarray]:
         """Every row's window slid at once; (left, right) edge endpoints (n, 2) working px.
 
         Pixels beyond the image count as the row's mean, so a window may hang off one side (a
@@ -101,13 +115,39 @@ class ColorRoadbed:
         # just outside score like those inside (road continuing past the window).
         keep_l = (k > 0) & (out_l - inner >= p.min_contrast)
         keep_r = (k + wpx < w) & (out_r - inner >= p.min_contrast)
-        # Each end to the sub-pixel crossing of the row's profile (refine.py): the window is
-        # only as right as the road width, and a working pixel is 15 cm at 15 m.
         one = np.ones(n)
-        xl = refine_ends(v, k - 0.5, -one, inner, out_l, p.refine)
-        xr = refine_ends(v, (k + wpx - 0.5).astype(float), one, inner, out_r, p.refine)
+        el, er = k - 0.5, (k + wpx - 0.5).astype(float)
+        in_l = in_r = inner
+        if p.end_search > 0:
+            # Each end to the row's own boundary near it (ends.py): the window is as wide as
+            # the expected road, the visible pavement often narrower.
+            rad = np.clip(np.round(p.end_search * wpx / width_m), 1, p.end_search_px)
+            el, in_l, out_l = step_ends(v, el, -one, rad)
+            er, in_r, out_r = step_ends(v, er, one, rad)
+            keep_l = (el > 0.5) & (out_l - in_l >= p.min_contrast)
+            keep_r = (er < w - 1.5) & (out_r - in_r >= p.min_contrast)
+            if p.mode == "target" and p.max_inside > 0:
+                # The road side of an edge must look like the road learned (|I - target| small).
+                keep_l &= in_l <= p.max_inside
+                keep_r &= in_r <= p.max_inside
+        # Each end to the sub-pixel crossing of the row's profile (refine.py): a working
+        # pixel is 15 cm at 15 m.
+        xl = refine_ends(v, el, -one, in_l, out_l, p.refine)
+        xr = refine_ends(v, er, one, in_r, out_r, p.refine)
         left = np.column_stack([xl, rows])[keep_l]
         right = np.column_stack([xr, rows])[keep_r]
+        # Doubtful ends (confidence, _discount): one whose row looks like the window again a
+        # little beyond it (a band: sidewalk, grass strip), and one whose row's other end lies
+        # in the image but is no edge (the road is wider than the window there).
+        doubt_l, doubt_r = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        if p.band_weight > 0:
+            px_m = wpx / width_m
+            reach = np.maximum(1, np.round(p.beyond_reach * px_m))
+            run = np.maximum(2, np.round(p.beyond_run * px_m))
+            doubt_l |= road_beyond(v, xl, -one, 0.5 * (in_l + out_l), reach, run)
+            doubt_r |= road_beyond(v, xr, one, 0.5 * (in_r + out_r), reach, run)
+        self.band = (doubt_l[keep_l], doubt_r[keep_r])
+        self.lone = ((k + wpx < w) & ~keep_r)[keep_l], ((k > 0) & ~keep_l)[keep_r]
         return left.astype(float), right.astype(float)
 
     def road_width(self, ctx: RoadContext | None) -> float:
@@ -134,13 +174,36 @@ class ColorRoadbed:
         if p.mode == "target":
             self.target = self._train(vals, view, centre)
             vals = np.abs(vals - self.target)
-        left, right = self._slide(vals[rows], rows, wpx, w, det, view)
+        left, right = self._slide(vals[rows], rows, wpx, w, det, view, self.road_width(ctx))
         fit_sides(det, view, left, right, settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT_CURB, LinePosition.RIGHT_CURB), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
+        if p.band_weight > 0 or p.lone_weight > 0:
+            det.fits = [self._discount(f, left, right, view) for f in det.fits]
         self.track.update(det.fits)
         return det
+
+    def _inliers(self, f: Fit, ij: np.ndarray, view: ScaledView) -> np.ndarray:
+        """Mask of the working-pixel ends `ij` that the fit passes within RANSAC's cutoff."""
+        if len(ij) == 0:
+            return np.zeros(0, dtype=bool)
+        xy = view.to_ground(ij)
+        r = self.p.ransac
+        cut = np.interp(xy[:, 1], [5.0, 40.0], [r.cutoff_near, r.cutoff_far])
+        with np.errstate(invalid="ignore"):
+            return ((np.abs(xy[:, 0] - f.x_at(xy[:, 1])) <= cut) & (xy[:, 1] >= f.start - 1e-6)
+                    & (xy[:, 1] <= f.valid_length + 1e-6))
+
+    def _discount(self, f: Fit, left: np.ndarray, right: np.ndarray, view: ScaledView) -> Fit:
+        """Confidence lowered by the shares of the fit's ends that are doubtful (_slide)."""
+        side = 0 if f.position == LinePosition.LEFT_CURB else 1
+        inl = self._inliers(f, (left, right)[side], view)
+        if not inl.any():
+            return f
+        keep = (1.0 - self.p.band_weight * float(self.band[side][inl].mean())) * (
+            1.0 - self.p.lone_weight * float(self.lone[side][inl].mean()))
+        return replace(f, strength=f.strength * keep)
 
     def _rows(self, view: ScaledView, h: int, centre: np.ndarray,
               width_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -49,9 +49,11 @@ def test_color_roadbed_modes_and_learned_target() -> None:
     assert abs(core.target - 92) < 12  # the asphalt's blue plane, learned down the centreline
     # Asphalt is brighter than grass in the blue plane: "max" works, "min" finds the grass.
     bright = ColorRoadbed(ColorRoadbedParams(mode="max")).detect(img, CAL, CTX)
-    assert close_to(bright.fits, ROAD.right, 0.3)
+    assert close_to([f for f in bright.fits if f.position is LinePosition.RIGHT_CURB], ROAD.right, 0.3)
     dark = ColorRoadbed(ColorRoadbedParams(mode="min")).detect(img, CAL, CTX)
-    assert not close_to(dark.fits, ROAD.right, 0.3)
+    # Its windows lie on the grass right of the road: no right road edge (the grass window's
+    # left end may find the same boundary, as a left curb).
+    assert not close_to([f for f in dark.fits if f.position is LinePosition.RIGHT_CURB], ROAD.right, 0.3)
 
 
 def test_texture_measure_separates_grass_from_asphalt() -> None:
