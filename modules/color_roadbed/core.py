@@ -103,52 +103,56 @@ class ColorRoadbed:
         inner = sums[np.arange(n), best] / wpx
         ends = np.column_stack([np.maximum(k, 0), rows, np.minimum(k + wpx, w) - 1, rows]).astype(float)
         det.curves += list(view.to_full(ends.reshape(-1, 2)).reshape(-1, 2, 2))
-        # Mean of the `probe` pixels just outside each end (prefix sums of the unpadded rows).
-        cv = np.concatenate([np.zeros((n, 1)), np.cumsum(v, axis=1)], axis=1)
-        a_l, b_l = np.clip(k - p.probe, 0, w), np.clip(k, 0, w)
-        a_r, b_r = np.clip(k + wpx, 0, w), np.clip(k + wpx + p.probe, 0, w)
-        ii = np.arange(n)
+        left, right, self.band, self.lone = self._ends(v, rows, k, wpx, inner, w, width_m)
+        return left.astype(float), right.astype(float)
+
+    def _ends(self, v: np.ndarray, rows: np.ndarray, k: np.ndarray, wpx: np.ndarray, inner: np.ndarray, w: int,
+              width_m: float) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray],
+                                       tuple[np.ndarray, np.ndarray]]:
+        """Endpoint filtering of the windows at columns k..k+wpx: the (left, right) edge ends
+        (n, 2) working px and, for each, whether it bounds a band and whether its row's other
+        end shows more road (both sides at once: row i left, row n + i right)."""
+        p = self.p
+        n = rows.size
+        vv = np.vstack([v, v])
+        out = np.concatenate([-np.ones(n), np.ones(n)])
+        ends = np.concatenate([k - 0.5, k + wpx - 0.5]).astype(float)
+        in_img = np.concatenate([k > 0, k + wpx < w])  # the window's end is no image border
+        # Mean of the `probe` pixels just outside each end (prefix sums of the rows).
+        cv = np.concatenate([np.zeros((2 * n, 1)), np.cumsum(vv, axis=1)], axis=1)
+        base = np.where(out < 0, ends + 0.5 - p.probe, ends + 0.5).astype(int)
+        a, b = np.clip(base, 0, w), np.clip(base + p.probe, 0, w)
+        ii = np.arange(2 * n)
         with np.errstate(invalid="ignore", divide="ignore"):
-            out_l = (cv[ii, b_l] - cv[ii, a_l]) / (b_l - a_l)
-            out_r = (cv[ii, b_r] - cv[ii, a_r]) / (b_r - a_r)
+            hi = (cv[ii, b] - cv[ii, a]) / (b - a)
+        lo = np.concatenate([inner, inner])
         # A window end at or beyond the image border is no edge, nor is one where the pixels
         # just outside score like those inside (road continuing past the window).
-        keep_l = (k > 0) & (out_l - inner >= p.min_contrast)
-        keep_r = (k + wpx < w) & (out_r - inner >= p.min_contrast)
-        one = np.ones(n)
-        el, er = k - 0.5, (k + wpx - 0.5).astype(float)
-        in_l = in_r = inner
+        keep = in_img & (hi - lo >= p.min_contrast)
         if p.end_search > 0:
             # Each end to the row's own boundary near it (ends.py): the window is as wide as
             # the expected road, the visible pavement often narrower.
-            rad = np.clip(np.round(p.end_search * wpx / width_m), 1, p.end_search_px)
-            el, in_l, out_l = step_ends(v, el, -one, rad)
-            er, in_r, out_r = step_ends(v, er, one, rad)
-            keep_l = (el > 0.5) & (out_l - in_l >= p.min_contrast)
-            keep_r = (er < w - 1.5) & (out_r - in_r >= p.min_contrast)
+            px_m = np.concatenate([wpx, wpx]) / width_m
+            ends, lo, hi = step_ends(vv, ends, out, np.clip(np.round(p.end_search * px_m), 1, p.end_search_px))
+            keep = np.where(out < 0, ends > 0.5, ends < w - 1.5) & (hi - lo >= p.min_contrast)
             if p.mode == "target" and p.max_inside > 0:
-                # The road side of an edge must look like the road learned (|I - target| small).
-                keep_l &= in_l <= p.max_inside
-                keep_r &= in_r <= p.max_inside
+                keep &= lo <= p.max_inside  # the road side must look like the road learned
         # Each end to the sub-pixel crossing of the row's profile (refine.py): a working
         # pixel is 15 cm at 15 m.
-        xl = refine_ends(v, el, -one, in_l, out_l, p.refine)
-        xr = refine_ends(v, er, one, in_r, out_r, p.refine)
-        left = np.column_stack([xl, rows])[keep_l]
-        right = np.column_stack([xr, rows])[keep_r]
+        x = refine_ends(vv, ends, out, lo, hi, p.refine)
         # Doubtful ends (confidence, _discount): one whose row looks like the window again a
         # little beyond it (a band: sidewalk, grass strip), and one whose row's other end lies
         # in the image but is no edge (the road is wider than the window there).
-        doubt_l, doubt_r = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        band = np.zeros(2 * n, dtype=bool)
         if p.band_weight > 0:
-            px_m = wpx / width_m
-            reach = np.maximum(1, np.round(p.beyond_reach * px_m))
-            run = np.maximum(2, np.round(p.beyond_run * px_m))
-            doubt_l |= road_beyond(v, xl, -one, 0.5 * (in_l + out_l), reach, run)
-            doubt_r |= road_beyond(v, xr, one, 0.5 * (in_r + out_r), reach, run)
-        self.band = (doubt_l[keep_l], doubt_r[keep_r])
-        self.lone = ((k + wpx < w) & ~keep_r)[keep_l], ((k > 0) & ~keep_l)[keep_r]
-        return left.astype(float), right.astype(float)
+            px_m = np.concatenate([wpx, wpx]) / width_m
+            band = road_beyond(vv, x, out, 0.5 * (lo + hi), np.maximum(1, np.round(p.beyond_reach * px_m)),
+                               np.maximum(2, np.round(p.beyond_run * px_m)))
+        lone = np.roll(in_img & ~keep, n)  # row i's other end is row i + n's (mod 2n)
+        kl, kr = keep[:n], keep[n:]
+        left = np.column_stack([x[:n], rows])[kl]
+        right = np.column_stack([x[n:], rows])[kr]
+        return left, right, (band[:n][kl], band[n:][kr]), (lone[:n][kl], lone[n:][kr])
 
     def road_width(self, ctx: RoadContext | None) -> float:
         if self.p.road_width > 0:
@@ -179,26 +183,24 @@ class ColorRoadbed:
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT_CURB, LinePosition.RIGHT_CURB), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
-        if p.band_weight > 0 or p.lone_weight > 0:
-            det.fits = [self._discount(f, left, right, view) for f in det.fits]
+        if (p.band_weight > 0 or p.lone_weight > 0) and det.fits:
+            xy = view.to_ground(np.vstack([left, right]))  # one mapping for both sides
+            det.fits = [self._discount(f, (xy[:len(left)], xy[len(left):])) for f in det.fits]
         self.track.update(det.fits)
         return det
 
-    def _inliers(self, f: Fit, ij: np.ndarray, view: ScaledView) -> np.ndarray:
-        """Mask of the working-pixel ends `ij` that the fit passes within RANSAC's cutoff."""
-        if len(ij) == 0:
-            return np.zeros(0, dtype=bool)
-        xy = view.to_ground(ij)
+    def _inliers(self, f: Fit, xy: np.ndarray) -> np.ndarray:
+        """Mask of the ground points `xy` that the fit passes within RANSAC's cutoff."""
         r = self.p.ransac
         cut = np.interp(xy[:, 1], [5.0, 40.0], [r.cutoff_near, r.cutoff_far])
         with np.errstate(invalid="ignore"):
             return ((np.abs(xy[:, 0] - f.x_at(xy[:, 1])) <= cut) & (xy[:, 1] >= f.start - 1e-6)
                     & (xy[:, 1] <= f.valid_length + 1e-6))
 
-    def _discount(self, f: Fit, left: np.ndarray, right: np.ndarray, view: ScaledView) -> Fit:
-        """Confidence lowered by the shares of the fit's ends that are doubtful (_slide)."""
+    def _discount(self, f: Fit, xy: tuple[np.ndarray, np.ndarray]) -> Fit:
+        """Confidence lowered by the shares of the fit's ends that are doubtful (_ends)."""
         side = 0 if f.position == LinePosition.LEFT_CURB else 1
-        inl = self._inliers(f, (left, right)[side], view)
+        inl = self._inliers(f, xy[side])
         if not inl.any():
             return f
         keep = (1.0 - self.p.band_weight * float(self.band[side][inl].mean())) * (
