@@ -64,7 +64,8 @@ def stages(rows: list[tuple[float, int, float, str]]) -> dict[str, float]:
     """The figures that make the critical path, in ms since the Popen of `dexlaunch up`.
 
     Per-module marks ("module m3: session open", "launcher: token m3 cpu=9.1") are summed up
-    as the first and the last of their kind; the CPU figures are means over the modules.
+    as the first and the last of their kind; the modules' CPU figures are means over them.
+    The other marks also give the CPU that their process had used by then.
     """
     out: dict[str, float] = {}
     per_module: dict[str, list[float]] = defaultdict(list)
@@ -82,6 +83,7 @@ def stages(rows: list[tuple[float, int, float, str]]) -> dict[str, float]:
             per_module[label].append(t)
         else:
             out.setdefault(label, round(t, 1))
+            out.setdefault(f"{label} [CPU of that process]", round(c, 1))
     for kind, ts in per_module.items():
         out[f"{kind} (first)"] = round(min(ts), 1)
         out[f"{kind} (last)"] = round(max(ts), 1)
@@ -120,7 +122,7 @@ def main() -> None:
     if a.json:
         print(json.dumps(med))
     else:
-        for k, v in sorted(med.items(), key=lambda kv: (kv[0].startswith("module CPU"), kv[1])):
+        for k, v in sorted(med.items(), key=lambda kv: ("CPU" in kv[0], kv[1])):
             print(f"{v:8.1f}  {k}")
 
 

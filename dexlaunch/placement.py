@@ -20,12 +20,12 @@ def choose_computers(man: Manifest, computer: str | None) -> list[str]:
             raise PlacementError(f"--computer {computer!r}: not in the manifest; "
                                  f"computers: {', '.join(names)}, or all")
         return [computer]
+    if len(names) == 1:  # whatever this host is called (getfqdn can wait on DNS)
+        return names
     hosts = this_host()
     match = [c.name for c in man.computers if hosts & {*c.hostnames, c.name}]
     if len(match) == 1:
         return match
-    if len(names) == 1:
-        return names
     raise PlacementError(f"this host ({', '.join(sorted(hosts))}) matches "
                          f"{'several' if match else 'no'} computer of the manifest "
                          f"({', '.join(match or names)}); give --computer NAME or --computer all")
