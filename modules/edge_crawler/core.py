@@ -7,6 +7,7 @@ simple filtering (7.2.1) -> curve breakup (7.2.2) -> curve fit filtering in loca
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import cv2
@@ -18,8 +19,16 @@ from modules.detect_common.frame import plane
 from modules.detect_common.ground import GroundTable, TableCache, in_range
 from modules.detect_common.result import Detection, Rejected
 from modules.edge_crawler.breakup import break_up_many, thin_centreline
-from modules.edge_crawler.curves import Curve, extract_curves
+from modules.edge_crawler.curves import Curve, extract_curves, gradients
 from modules.edge_crawler.localfit import batch_fit_x_of_y
+from modules.edge_crawler.pairing import (
+    ground_x_direction,
+    nearest_partner_shift,
+    parallel_pairs,
+    rising,
+    sample_fits,
+)
+from modules.edge_crawler.support import support
 from modules.lanegeom import CameraCalibration, Fit, stack_coeffs
 from modules.lanegeom.difference import difference_matrix, fit_difference
 from topics.messages.lines import LineKind, RoadContext
@@ -53,6 +62,12 @@ class EdgeCrawlerParams(BaseModel):
     half_width: float = Field(15.0, gt=0, description="m: ground points farther to the side are dropped")
     short_length: float = Field(6.0, ge=0, description="m: curves shorter than this get 1st-order fits")
     fit_mse: float = Field(0.02, gt=0, description="m^2: local fit mse cutoff")
+    pair_width: float = Field(0.4, ge=0, description="m: near-parallel edges at most this far apart around a bright band are one stripe (0 = off)")
+    pair_min_width: float = Field(0.04, ge=0, description="m: ... and at least this far apart")
+    pair_tolerance: float = Field(0.3, gt=0, description="m: their separation varies by at most this over the overlap")
+    pair_overlap: float = Field(1.0, ge=0, description="m of road the two must share")
+    pair_window: float = Field(10.0, gt=0, description="m: only the nearest this much of their overlap is compared")
+    pair_contrast: float = Field(16.0, ge=0, description="Sobel units: mean gradient into the band at one edge and out of it at the other")
     # 7.2.4 expectation filtering
     expect_distance: float = Field(25.0, gt=0, description="m: A1 is taken out to this distance")
     expect_cutoff: float = Field(1.5, gt=0, description="m^2: A1 cutoff to the nearest predicted line (set high)")
@@ -63,7 +78,32 @@ class EdgeCrawlerParams(BaseModel):
     w_near: float = Field(0.5, ge=0, description="weight of the nearness penalty")
     near_free: float = Field(8.0, ge=0, description="m: curves starting nearer get no penalty")
     near_norm: float = Field(20.0, gt=0, description="m beyond near_free for the full penalty")
+    min_confidence: float = Field(0.1, ge=0, le=1, description="lines whose 7.3 score is below this are not published (0 = all, as the thesis)")
+    # Our addition to 7.3, only with a context (see `support`)
+    w_lane: float = Field(0.4, ge=0, description="lost by a line with no credible parallel line a whole number of lane widths away")
+    w_exterior: float = Field(0.3, ge=0, description="lost by a line beyond a credible parallel line, not a lane width beyond it")
+    support_min: float = Field(0.3, ge=0, le=1, description="7.3 score of a line that counts as credible for the two terms above")
+    support_tolerance: float = Field(0.5, gt=0, description="m: parallel = separation varies by at most this")
+    support_overlap: float = Field(3.0, ge=0, description="m of road two lines must share to be compared")
+    boundary_width: float = Field(1.0, ge=0, description="m: lines closer than this are one boundary (paint beside a curb)")
+    lane_tolerance: float = Field(0.25, ge=0, description="share of a lane width a lane-width gap may be off")
     dedupe: float = Field(0.01, ge=0, description="m^2: fits this close (A1) to a better one are dropped; 0 = keep all")
+
+
+@dataclass(slots=True)
+class Candidate:
+    """A fit that passed 7.2.3, with its ground points, its pixels and their colour plane."""
+
+    fit: Fit
+    xy: np.ndarray
+    seg: np.ndarray
+    plane: str
+
+
+def _refit(f: Fit, c: float | None = None, strength: float | None = None) -> Fit:
+    """`f` with a new offset c or strength (`dataclasses.replace` costs more per call)."""
+    return Fit(f.a, f.b, f.c if c is None else c, f.valid_length, f.strength if strength is None else strength,
+               f.sources, f.position, f.start, f.kind)
 
 
 def _split(arr: np.ndarray, lengths: list[int]) -> list[np.ndarray]:
@@ -87,6 +127,8 @@ class EdgeCrawler:
         self.tables = TableCache()
         self._mask_for: GroundTable | None = None
         self._mask = np.zeros((0, 0), bool)
+        self._xdir_for: GroundTable | None = None
+        self._xdir = np.zeros((0, 0, 2))
 
     def preprocess(self, bgr: np.ndarray) -> dict[str, np.ndarray]:
         """7.1: downsample, optional equalisation, low-pass; one image per plane."""
@@ -112,8 +154,9 @@ class EdgeCrawler:
         view = table.view
         det = Detection()
         curves: list[Curve] = []
+        grads = {name: gradients(img) for name, img in planes.items()}
         for name, img in planes.items():
-            curves += extract_curves(img, name, p.canny_low, p.canny_high, p.strength_norm)
+            curves += extract_curves(img, name, p.canny_low, p.canny_high, p.strength_norm, grads[name])
         predicted = predicted_fits(ctx)
         straight = is_straight(ctx)
         fits: list[Fit] = []
@@ -146,14 +189,23 @@ class EdgeCrawler:
         later += [("breakup", d, None) for d in dropped]
         for (_, cv), segs in zip(runs, kept, strict=True):
             segments += [(seg, cv) for seg in segs]
-        for seg, fit in zip(segments, self._fit_segments(segments, table, straight, later), strict=True):
-            if fit is None:
-                continue
+        cands = []
+        for cand in self._fit_segments(segments, table, straight, later):
+            if cand.fit.strength < p.min_confidence:
+                later.append(("confidence", cand.seg, cand.fit))
+            else:
+                cands.append(cand)
+        if p.pair_width > 0:
+            cands = self._pair_stripes(cands, table, grads)
+        for cand in cands:
+            fit = cand.fit
             if predicted and self._expectation_error(fit, predicted) > p.expect_cutoff:
-                later.append(("expectation", seg[0], fit))
+                later.append(("expectation", cand.seg, fit))
                 continue
             fits.append(fit)
         det.fits = self._dedupe(fits)
+        if ctx is not None and (p.w_lane > 0 or p.w_exterior > 0):
+            det.fits = self._context_confidence(det.fits, ctx)
         # The overlay's full-frame pixels of everything removed, mapped in one call.
         if later:
             full = _split(view.to_full(np.vstack([px for _, px, _ in later])), [len(px) for _, px, _ in later])
@@ -170,7 +222,7 @@ class EdgeCrawler:
         return self._mask
 
     def _fit_segments(self, segments: list[tuple[np.ndarray, Curve]], table: GroundTable, straight: bool,
-                      later: list[tuple[str, np.ndarray, Fit | None]]) -> list[Fit | None]:
+                      later: list[tuple[str, np.ndarray, Fit | None]]) -> list[Candidate]:
         """7.2.3 and 7.3 for every segment at once: local fit, mse cutoff, confidence, valid
         length. Segments are in-range runs, so every pixel has ground coordinates."""
         p = self.p
@@ -182,28 +234,85 @@ class EdgeCrawler:
         length = np.hypot(*(last - first).T)
         orders = np.where(straight | (length < p.short_length), 1, 2)
         coeffs, mse, ok = batch_fit_x_of_y(xys, orders)
-        out: list[Fit | None] = []
+        out: list[Candidate] = []
         for k, ((seg, cv), xy) in enumerate(zip(segments, xys, strict=True)):
             if len(xy) < 3 or not ok[k]:  # across the road: no spread in y
                 later.append(("range", seg, None))
-                out.append(None)
                 continue
             y = xy[:, 1]
             start, far = float(y.min()), float(y.max())
             # 7.3: the valid length is the distance to the farther endpoint (the farthest point
             # of a closed curve, whose endpoints coincide).
             valid = far if cv.closed else max(float(first[k, 1]), float(last[k, 1]))
-            conf = (p.w_strength * cv.strength + p.w_length * min(1.0, (far - start) / p.length_norm)
-                    - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
-            a, b, c = coeffs[k]
-            fit = Fit(a=float(a), b=float(b), c=float(c), valid_length=valid, start=start,
-                      strength=float(np.clip(conf, 0.0, 1.0)), sources=frozenset({p.name}), kind=LineKind.EDGE)
+            fit = self._make_fit(coeffs[k], cv.strength, start, far, valid)
             if mse[k] > p.fit_mse:
                 later.append(("fit_mse", seg, fit))
-                out.append(None)
                 continue
-            out.append(fit)
+            out.append(Candidate(fit, xy, seg, cv.plane))
         return out
+
+    def _confidence(self, strength: float, start: float, far: float) -> float:
+        """7.3: weighted strength and length, minus the nearness penalty, clamped to 0..1."""
+        p = self.p
+        conf = (p.w_strength * strength + p.w_length * min(1.0, (far - start) / p.length_norm)
+                - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
+        return max(0.0, min(1.0, float(conf)))
+
+    def _make_fit(self, coeffs: np.ndarray, strength: float, start: float, far: float, valid: float) -> Fit:
+        a, b, c = (float(v) for v in coeffs)
+        return Fit(a=a, b=b, c=c, valid_length=valid, start=start, strength=self._confidence(strength, start, far),
+                   sources=frozenset({self.p.name}), kind=LineKind.EDGE)
+
+    def _rising(self, cands: list[Candidate], table: GroundTable,
+                grads: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> np.ndarray:
+        """`pairing.rising` of each candidate's pixels in its own plane."""
+        if self._xdir_for is not table:
+            self._xdir, self._xdir_for = ground_x_direction(table.xy), table
+        names = list(grads)
+        return rising([c.seg for c in cands], [names.index(c.plane) for c in cands], self._xdir,
+                      [g[:2] for g in grads.values()])
+
+    def _pair_stripes(self, cands: list[Candidate], table: GroundTable,
+                      grads: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> list[Candidate]:
+        """Both edges of a painted stripe -> its centre (see `pairing`): each edge moves half
+        the separation to its nearest stripe partner; the twins then fall to `_dedupe`."""
+        p = self.p
+        if len(cands) < 2:
+            return cands
+        # Only edges with a clear brightness step across them can be a stripe's side.
+        rise = self._rising(cands, table, grads)
+        idx = np.flatnonzero(np.abs(rise) >= p.pair_contrast).tolist()
+        if len(idx) < 2:
+            return cands
+        sub = [cands[k] for k in idx]
+        s = sample_fits(stack_coeffs([c.fit for c in sub]), np.array([c.fit.start for c in sub]),
+                        np.array([c.xy[:, 1].max() for c in sub]), 0.5, p.far)
+        i, j, gap, _ = parallel_pairs(s, p.pair_min_width, p.pair_width, p.pair_tolerance, p.pair_overlap,
+                                      p.pair_window)
+        up = rise[idx]
+        # A stripe: brighter going into it at the left edge, darker leaving it at the right (in
+        # whichever plane each edge was traced: white paint is bright in both, yellow in red).
+        keep = (up[i] > 0) & (up[j] < 0)
+        shift = nearest_partner_shift(len(sub), i[keep], j[keep], gap[keep])
+        out = list(cands)
+        for k, c, d in zip(idx, sub, shift.tolist(), strict=True):
+            if d != 0.0:
+                f = c.fit
+                out[k] = Candidate(_refit(f, c=f.c + d), c.xy + [d, 0.0], c.seg, c.plane)
+        return out
+
+    def _context_confidence(self, fits: list[Fit], ctx: RoadContext) -> list[Fit]:
+        """7.3's score less the lane-width and exterior-line terms of `support`."""
+        p = self.p
+        if not fits:
+            return fits
+        base = np.array([f.strength for f in fits])
+        s = sample_fits(stack_coeffs(fits), np.array([f.start for f in fits]),
+                        np.array([f.valid_length for f in fits]), 1.0, p.far)
+        exterior, lane = support(s, base >= p.support_min, ctx.lane_width, ctx.num_lanes, p.support_tolerance,
+                                 p.support_overlap, p.boundary_width, p.lane_tolerance)
+        conf = np.clip(base - p.w_lane * ~lane - p.w_exterior * exterior, 0.0, 1.0)
+        return [_refit(f, strength=c) for f, c in zip(fits, conf.tolist(), strict=True)]
 
     def _expectation_error(self, fit: Fit, predicted: list[Fit]) -> float:
         """7.2.4: the smallest A1 difference to a predicted line, out to `expect_distance`."""

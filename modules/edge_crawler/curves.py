@@ -26,13 +26,18 @@ class Curve:
     plane: str
 
 
-def extract_curves(img: np.ndarray, plane: str, canny_low: float, canny_high: float,
-                   strength_norm: float) -> list[Curve]:
-    """All curves of one preprocessed 8-bit plane."""
+def gradients(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """3x3 Sobel gx, gy and |gx| + |gy| (float32) of an 8-bit plane, as Canny computes them."""
+    gx = cv2.Sobel(img, cv2.CV_32F, 1, 0)
+    gy = cv2.Sobel(img, cv2.CV_32F, 0, 1)
+    return gx, gy, np.abs(gx) + np.abs(gy)
+
+
+def extract_curves(img: np.ndarray, plane: str, canny_low: float, canny_high: float, strength_norm: float,
+                   grads: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> list[Curve]:
+    """All curves of one preprocessed 8-bit plane (`grads`: its `gradients`, when at hand)."""
     edges = cv2.Canny(img, canny_low, canny_high, L2gradient=False)
-    gx = cv2.Sobel(img, cv2.CV_16S, 1, 0)
-    gy = cv2.Sobel(img, cv2.CV_16S, 0, 1)
-    mag = (np.abs(gx.astype(np.int32)) + np.abs(gy.astype(np.int32))).astype(np.float32)
+    mag = (grads if grads is not None else gradients(img))[2]
     contours, hierarchy = cv2.findContours(edges, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if hierarchy is None:
         return []

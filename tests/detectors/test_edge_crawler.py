@@ -5,8 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from modules.detect_common.evaluate import found_lines
-from modules.detect_common.synthetic import GroundGrid, dexter_camera, render, two_lane_road
+from modules.detect_common.evaluate import found_lines, lateral_errors
+from modules.detect_common.synthetic import GroundGrid, Paint, dexter_camera, render, two_lane_road
 from modules.edge_crawler import EdgeCrawler, EdgeCrawlerParams
 from modules.edge_crawler.breakup import break_up, chord_distance, fit_mse, thin_centreline
 from modules.edge_crawler.curves import extract_curves
@@ -92,10 +92,13 @@ def test_confidence_weights_and_nearness_penalty() -> None:
     road = two_lane_road(offset=-1.8)
     img = render(road, GRID)
     base = EdgeCrawler().detect(img, CAL).fits
-    harsh = EdgeCrawler(EdgeCrawlerParams(w_near=5.0, near_free=0.0)).detect(img, CAL).fits
+    harsh = EdgeCrawler(EdgeCrawlerParams(w_near=5.0, near_free=0.0, min_confidence=0)).detect(img, CAL).fits
     assert max(f.strength for f in harsh) < max(f.strength for f in base)
-    zero = EdgeCrawler(EdgeCrawlerParams(w_strength=0, w_length=0)).detect(img, CAL).fits
-    assert all(f.strength == 0.0 for f in zero)
+    zero = EdgeCrawler(EdgeCrawlerParams(w_strength=0, w_length=0, min_confidence=0)).detect(img, CAL).fits
+    assert zero and all(f.strength == 0.0 for f in zero)
+    # Lines whose 7.3 score is below min_confidence are not published, but counted as removed.
+    det = EdgeCrawler(EdgeCrawlerParams(w_near=5.0, near_free=0.0)).detect(img, CAL)
+    assert not det.fits and det.counts()["confidence"] >= len(harsh)
 
 
 def test_lean_fit_matches_lanegeom_polyfit() -> None:
@@ -130,3 +133,88 @@ def test_batch_fit_matches_single_fits() -> None:
     for k in range(20):
         ref, ref_mse = fit_x_of_y(sets[k][:, 0], sets[k][:, 1], orders[k])
         assert np.allclose(coeffs[k], ref, atol=1e-7) and abs(mse[k] - ref_mse) < 1e-9
+
+
+def _mean_error_near(fits: list[Fit], truth: Fit, tol: float) -> list[float]:
+    """Mean |lateral error| over 5-20 m of each fit that stays within `tol` of `truth`."""
+    out = []
+    for f in fits:
+        e = lateral_errors(f, truth)
+        if e.size >= 3 and np.abs(e).max() < tol:
+            out.append(float(np.abs(e).mean()))
+    return out
+
+
+def test_both_edges_of_a_stripe_become_its_centre_line() -> None:
+    """Canny traces a 25 cm stripe's two sides; pairing moves them to where the line is."""
+    right, left = Fit(0, 0, 1.8, valid_length=60), Fit(0, 0, -1.8, valid_length=60)
+    road = two_lane_road(paint=(Paint(right, width=0.25), Paint(left, width=0.25)))
+    img = render(road, GRID)
+    for t in (right, left):
+        unpaired = _mean_error_near(EdgeCrawler(EdgeCrawlerParams(pair_width=0)).detect(img, CAL).fits, t, 0.4)
+        paired = _mean_error_near(EdgeCrawler().detect(img, CAL).fits, t, 0.4)
+        assert unpaired and min(unpaired) > 0.08, unpaired  # an edge, half the paint width off
+        assert paired and max(paired) < 0.05, paired
+
+
+def test_a_dark_gap_between_two_stripes_is_not_a_line() -> None:
+    """Two 20 cm stripes 30 cm apart: the inner edges face a dark gap, so no line appears in
+    it, and each stripe is found at its own centre."""
+    a, b = Fit(0, 0, 1.55, valid_length=60), Fit(0, 0, 2.05, valid_length=60)
+    img = render(two_lane_road(paint=(Paint(a, width=0.2), Paint(b, width=0.2))), GRID)
+    fits = EdgeCrawler().detect(img, CAL).fits
+    assert not _mean_error_near(fits, Fit(0, 0, 1.8), 0.1)
+    assert _mean_error_near(fits, a, 0.06) and _mean_error_near(fits, b, 0.06)
+
+
+def test_pairing_helpers() -> None:
+    from modules.edge_crawler.pairing import nearest_partner_shift, parallel_pairs, sample_fits
+
+    coeffs = np.array([[0, 0, 1.0], [0, 0, 1.2], [0, 0.005, 1.5], [0, 0, 4.0]])
+    s = sample_fits(coeffs, np.array([6.0, 6.0, 6.0, 30.0]), np.array([30.0, 20.0, 30.0, 40.0]), 0.5, 50.0)
+    i, j, gap, spread = parallel_pairs(s, 0.04, 0.4, 0.3, 1.0, 10.0)
+    pairs = {(int(a), int(b)): float(g) for a, b, g in zip(i, j, gap, strict=True)}
+    assert set(pairs) == {(0, 1), (1, 2)}  # 0-2 too far apart, 3 shares no road with them
+    assert abs(pairs[(0, 1)] - 0.2) < 1e-9 and spread.min() < 1e-9
+    shift = nearest_partner_shift(4, i, j, gap)
+    assert np.allclose(shift, [0.1, -0.1, -0.5 * pairs[(1, 2)], 0.0])  # 1's nearest partner is 0
+
+
+def test_support_lane_width_and_exterior_lines() -> None:
+    """Ego lane lines a lane width apart support each other; a sidewalk's edges 2 and 3.5 m
+    beyond the right line are exterior, and the one at 3.6 m is no lane line either, because
+    the sidewalk's inner edge lies between."""
+    from modules.edge_crawler.pairing import sample_fits
+    from modules.edge_crawler.support import support
+
+    xs = [-1.8, 1.8, 3.8, 5.4, 0.9]
+    coeffs = np.array([[0, 0, x] for x in xs])
+    s = sample_fits(coeffs, np.full(5, 6.0), np.array([30.0, 30.0, 30.0, 30.0, 7.0]), 1.0, 50.0)
+    credible = np.array([True, True, True, True, True])
+    exterior, lane = support(s, credible, 3.6, 2, 0.5, 3.0, 1.0, 0.25)
+    assert lane.tolist() == [True, True, False, False, False]  # the short piece shares < 3 m
+    assert exterior.tolist() == [False, False, True, True, False]
+    # A line that is not credible says nothing about the others: without the inner edge, the
+    # outer one, a lane width beyond the right line, passes for a lane line.
+    exterior, lane = support(s, np.array([True, True, False, True, True]), 3.6, 2, 0.5, 3.0, 1.0, 0.25)
+    assert lane.tolist()[:4] == [True, True, False, True] and not exterior[3]
+
+
+def test_context_lowers_a_sidewalk_below_the_lane_lines() -> None:
+    """A concrete strip beside the road: with the context's lane width, its edges lose the
+    lane term and the exterior one (ours, after thesis 11.1); the ego lane's lines keep more."""
+    road = two_lane_road(offset=-1.8, extra_edges=(Fit(0, 0, 4.6, valid_length=60),))
+    img = render(road, GRID)
+    ctx = RoadContext(stamp=0, lane_width=3.6, num_lanes=2)
+    with_ctx, without = EdgeCrawler().detect(img, CAL, ctx).fits, EdgeCrawler().detect(img, CAL).fits
+
+    def best(fits: list[Fit], x: float) -> float:
+        near = [f.strength for f in fits if abs(float(f.x_at(10.0)) - x) < 0.3]
+        return max(near, default=0.0)
+
+    for x in (3.7, 5.5):  # the strip's two long edges
+        assert best(without, x) > 0.6 and best(with_ctx, x) <= 0.6
+    # The ego lane's lines: the solid right one keeps its score, the dashed centre line (short
+    # dashes, a low 7.3 score) still stays above the strip's edges.
+    assert best(with_ctx, 1.8) == best(without, 1.8) > 0.9
+    assert best(with_ctx, -1.8) > max(best(with_ctx, 3.7), best(with_ctx, 5.5))
