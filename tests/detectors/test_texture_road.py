@@ -83,3 +83,15 @@ def test_contrast_beyond_paint_and_grass() -> None:
     stripe_ends = [(38.5, j, 0, 38) for j in range(10, 50)]
     paint = beyond_contrast(measure_ends(stripe_ends, tex, +1, 7, 6))
     assert 0.5 < grass < 3.0 and paint > grass + 1.0, (grass, paint)
+
+
+def test_on_hal_sim_plumbrook_and_nqe() -> None:
+    """hal.sim, 20 frames each (the 200-frame figures are in docs/detectors.md): within the goal
+    on plumbrook's unpainted road; on nqe (paint, curbs: its weak case) no line above 0.6."""
+    from tests.detectors.simdrive import camera_eval
+
+    works = camera_eval("texture_road", "plumbrook", 20)
+    assert works["median_m"] <= 0.10 and works["p95_m"] <= 0.25 and works["frames_with_a_true_line"] >= 0.3, works
+    weak = camera_eval("texture_road", "nqe", 20)
+    assert weak["confidence"]["max"] <= 0.6, weak
+    assert works["confidence"]["p90"] >= weak["confidence"]["p90"] + 0.3, (works, weak)
