@@ -7,6 +7,8 @@
    after start-up; the figure is node / plain (goal <= 1.3).
    Also: the same minus the fixed cost of an idle node process (Zenoh runtime, status), and the
    node's per-frame work (CameraPump.step) against read + cvtColor in one process, unpaced.
+   And where a node's CPU goes: per thread group (python, zenoh, shm_watchdog), CPU ms and
+   wake-ups a frame, for the node and the plain processes (on this VM a wake-up costs ~40 us).
 2. Conversion: `to_bgr` of a 640x480 YUYV frame against `cv2.cvtColor(COLOR_YUV2BGR_YUYV)`, and
    `from_bgr` against `cvtColor(COLOR_BGR2YUV_YUYV)`, interleaved in the same run.
 
@@ -67,6 +69,47 @@ def plain_loop(path: str) -> None:
         delay = t0 + k * period - time.monotonic()
         if delay > 0:
             time.sleep(delay)
+
+
+#: Thread names (comm) of Zenoh's runtime workers and of its shared-memory watchdogs.
+ZENOH_THREADS = ("app-", "acc-", "tx-", "rx-", "net-")
+SHM_THREADS = ("Watchdog",)
+
+
+def thread_times(pid: int) -> dict[str, tuple[str, float, int]]:
+    """tid -> (group, CPU s, context switches) of a process's live threads, from /proc.
+
+    group: "zenoh" (tokio workers), "shm_watchdog", or "python" (main, capture and decoder
+    threads). schedstat counts CPU in ns, finer than the 10 ms ticks of psutil's cpu_times.
+    """
+    out: dict[str, tuple[str, float, int]] = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        task = Path(f"/proc/{pid}/task/{tid}")
+        try:
+            name = (task / "comm").read_text().strip()
+            cpu_ns = int((task / "schedstat").read_text().split()[0])
+            switches = sum(int(line.split()[1]) for line in (task / "status").read_text().splitlines()
+                           if line.startswith(("voluntary_ctxt", "nonvoluntary_ctxt")))
+        except (OSError, ValueError, IndexError):
+            continue  # the thread ended meanwhile
+        group = ("zenoh" if name.startswith(ZENOH_THREADS) else
+                 "shm_watchdog" if name.startswith(SHM_THREADS) else "python")
+        out[tid] = (group, cpu_ns / 1e9, switches)
+    return out
+
+
+def split_per_frame(before: list[dict], after: list[dict], frames: int) -> dict[str, dict[str, float]]:
+    """CPU ms and wake-ups (context switches) a frame, by thread group, over threads alive at
+    both ends of the window (threads that came and went in it are left out)."""
+    cpu: dict[str, float] = {}
+    wakes: dict[str, int] = {}
+    for b, a in zip(before, after, strict=True):
+        for tid, (group, c1, w1) in a.items():
+            if tid in b:
+                cpu[group] = cpu.get(group, 0.0) + c1 - b[tid][1]
+                wakes[group] = wakes.get(group, 0) + w1 - b[tid][2]
+    return {"cpu_ms": {g: round(v / frames * 1e3, 3) for g, v in sorted(cpu.items())},
+            "wakeups": {g: round(v / frames, 2) for g, v in sorted(wakes.items())}}
 
 
 def _cpu(procs: list[psutil.Process]) -> float:
@@ -136,11 +179,13 @@ def run_publishers(video: Path, cameras: int, seconds: float, warmup: float) -> 
             n0 = sum(counts.values())
         p0 = sum(plain_frames)
         c_node0, c_plain0, c_idle0, t0 = _cpu(node_ps), _cpu(plain_ps), _cpu(idle_ps), time.monotonic()
+        thr_node0, thr_plain0 = [thread_times(p.pid) for p in nodes], [thread_times(p.pid) for p in plain]
         time.sleep(seconds)
         with lock:
             n1 = sum(counts.values())
         p1 = sum(plain_frames)
         c_node1, c_plain1, c_idle1, t1 = _cpu(node_ps), _cpu(plain_ps), _cpu(idle_ps), time.monotonic()
+        thr_node1, thr_plain1 = [thread_times(p.pid) for p in nodes], [thread_times(p.pid) for p in plain]
     finally:
         for p in [*nodes, *plain, idle]:
             p.terminate()
@@ -168,6 +213,8 @@ def run_publishers(video: Path, cameras: int, seconds: float, warmup: float) -> 
         "idle_node_cpu_ms_per_s": round(idle_ms_per_s, 2),
         "node_marginal_ms_per_frame": round(marginal_ms, 3),
         "node_marginal_vs_plain": round(marginal_ms / plain_ms, 3),
+        "node_threads_per_frame": split_per_frame(thr_node0, thr_node1, frames),
+        "plain_threads_per_frame": split_per_frame(thr_plain0, thr_plain1, plain_count),
     }
 
 
