@@ -61,7 +61,7 @@ class ColorRoadbedParams(TrackParams):
     endpoint_window: int = Field(5, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.3, cutoff_far=0.6,
-                                                                          min_points=5, count_norm=15, max_a=0.03,
+                                                                          min_points=5, count_norm=20, max_a=0.03,
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     seed: int = Field(0, description="random seed of the RANSAC draws")
