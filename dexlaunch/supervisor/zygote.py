@@ -29,6 +29,7 @@ import ctypes
 import gc
 import json
 import os
+import select
 import signal
 import socket
 import sys
@@ -56,10 +57,52 @@ def _wait_reparented(libc: ctypes.CDLL, launcher: int, timeout_s: float = 5.0) -
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {sig})
 
 
-def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int) -> None:
+class _Batch:
+    """Modules forked one after the other start together, once the last of them is forked.
+
+    Modules that ran at once took the CPU from the zygote while it was still forking: on
+    2 cores, its 12 forks (2.4 ms of CPU each) took 160 ms, 140 of them waiting for a CPU
+    (/proc/PID/schedstat), and 60 ms with the modules held back. From the router's opening
+    to all 12 live: 80 ms sooner, median of 7 paired runs (6 sooner). Each module of a batch
+    first reads one byte
+    from `r`; the zygote writes one per module once no other request is waiting.
+    """
+
+    def __init__(self) -> None:
+        self.r = self.w = -1
+        self.size = 0
+
+    def join(self) -> tuple[int, int]:
+        if self.r < 0:
+            self.r, self.w = os.pipe()
+        self.size += 1
+        return self.r, self.w
+
+    def release(self) -> None:
+        if self.r < 0:
+            return
+        os.write(self.w, b"g" * self.size)
+        os.close(self.r)
+        os.close(self.w)
+        self.r = self.w = -1
+        self.size = 0
+
+
+def _wait_batch(go: tuple[int, int], timeout_s: float = 2.0) -> None:
+    """Until the zygote says go (bounded: a zygote that died mid-batch holds nobody)."""
+    r, w = go
+    os.close(w)
+    if select.select([r], [], [], timeout_s)[0]:
+        os.read(r, 1)
+    os.close(r)
+
+
+def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int,
+           go: tuple[int, int]) -> None:
     """In the module process: become the launcher's, rewire stdio, run the runtime."""
     sock.close()
     mark("child start")
+    _wait_batch(go)
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote ignores it; a module must not
     libc = ctypes.CDLL(None)
     _wait_reparented(libc, launcher)
@@ -147,7 +190,10 @@ def serve(fd: int, launcher: int) -> None:
         sock.send(json.dumps({"ready": True}).encode())
     except OSError:
         return  # the launcher is gone already (bad manifest, or it stopped)
+    batch = _Batch()
     while True:
+        if not select.select([sock], [], [], 0)[0]:
+            batch.release()  # no more requests waiting: the modules forked so far may run
         try:
             msg, fds, _flags, _addr = socket.recv_fds(sock, 1 << 20, 1)
         except (ConnectionError, OSError):
@@ -168,11 +214,12 @@ def serve(fd: int, launcher: int) -> None:
         # shares with us: it only looks at what the module itself makes.
         gc.freeze()
         mark("zygote: fork")
+        go = batch.join()
         mid = os.fork()
         if mid == 0:
             pid = os.fork()
             if pid == 0:
-                _child(req, fds[0], sock, launcher)
+                _child(req, fds[0], sock, launcher, go)
             try:
                 sock.send(json.dumps({"id": req["id"], "pid": pid}).encode())
             finally:
