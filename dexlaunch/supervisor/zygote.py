@@ -64,8 +64,8 @@ class _Batch:
     2 cores, its 12 forks (2.4 ms of CPU each) took 160 ms, 140 of them waiting for a CPU
     (/proc/PID/schedstat), and 60 ms with the modules held back. From the router's opening
     to all 12 live: 80 ms sooner, median of 7 paired runs (6 sooner). Each module of a batch
-    first reads one byte
-    from `r`; the zygote writes one per module once no other request is waiting.
+    first reads one byte from `r`; the zygote writes one per module once no other request is
+    waiting.
     """
 
     def __init__(self) -> None:
