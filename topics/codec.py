@@ -10,11 +10,16 @@ decoding is `np.frombuffer` over the unpacked bytes: read-only arrays, no furthe
 Large arrays can go out of band (`encode_split`): the body keeps `{"__nd__", "shape", "oob":
 offset}` and the pixels go in a separate buffer, so the bus can put them in Zenoh shared memory
 with the small header beside them as the sample's attachment.
+
+Speed (this runs on every message, on a cold cache, between two thread switches): each thread
+keeps its msgpack Packers, so a message costs one C walk with a Python hook per model and per
+array; and `decode` hands msgpack's plain output to pydantic, whose array validator builds each
+array from its wire map, so no Python hook runs per map while unpacking.
 """
 
 from __future__ import annotations
 
-import math
+import threading
 from enum import Enum
 from typing import Any, TypeVar
 
@@ -23,10 +28,13 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from topics.messages import Message
+from topics.messages.arrays import ND, from_wire
+
+__all__ = ["ND", "OOB_MIN_BYTES", "DecodeError", "decode", "decode_body", "encode",
+           "encode_split", "peek_schema"]
 
 M = TypeVar("M", bound=Message)
 
-ND = "__nd__"
 #: Arrays at least this big go out of band in `encode_split` (camera frames, not lidar scans).
 OOB_MIN_BYTES = 64 * 1024
 
@@ -39,24 +47,37 @@ class DecodeError(ValueError):
         self.reason = reason
 
 
-def _packer_default(oob: list[memoryview] | None):
-    """msgpack's hook for what it cannot pack itself; it walks the rest in C."""
-    offset = [0]
+class _Walker:
+    """msgpack's hook for what it cannot pack itself (it walks the rest in C), with its Packer.
 
-    def default(value: Any) -> Any:
+    One per thread and mode: a Packer is not thread-safe. `oob` is None for self-contained
+    payloads; otherwise it collects the big arrays' buffers of the message being packed.
+    """
+
+    def __init__(self, split: bool) -> None:
+        self.split = split
+        self.oob: list[Any] = []
+        self.offset = 0
+        self.packer = msgpack.Packer(default=self.default, use_bin_type=True)
+
+    def default(self, value: Any) -> Any:
+        if isinstance(value, np.ndarray):
+            # `.data` is a memoryview msgpack packs as bin without a copy (C-contiguous only).
+            buf: Any = value.data if value.flags.c_contiguous else value.tobytes()
+            dt = value.dtype
+            name = _DTYPE_NAMES.get(dt)
+            if name is None:
+                name = dt.str
+                if len(_DTYPE_NAMES) < 64:
+                    _DTYPE_NAMES[dt] = name
+            if self.split and value.nbytes >= OOB_MIN_BYTES:
+                self.oob.append(buf.cast("B") if isinstance(buf, memoryview) else buf)
+                head = {ND: name, "shape": value.shape, "oob": self.offset}
+                self.offset += value.nbytes
+                return head
+            return {ND: name, "shape": value.shape, "data": buf}
         if isinstance(value, BaseModel):
             return value.__dict__
-        if isinstance(value, np.ndarray):
-            arr = value if value.flags.c_contiguous else np.ascontiguousarray(value)
-            head: dict[str, Any] = {ND: arr.dtype.str, "shape": list(arr.shape)}
-            buf = memoryview(arr).cast("B") if arr.size else b""
-            if oob is not None and arr.nbytes >= OOB_MIN_BYTES:
-                head["oob"] = offset[0]
-                oob.append(buf)  # type: ignore[arg-type]
-                offset[0] += arr.nbytes
-            else:
-                head["data"] = buf
-            return head
         if isinstance(value, Enum):
             return value.value
         if isinstance(value, np.generic):
@@ -65,25 +86,43 @@ def _packer_default(oob: list[memoryview] | None):
             return sorted(value)
         raise TypeError(f"cannot encode {type(value).__name__}")
 
-    return default
+    def pack(self, msg: Message) -> bytes:
+        major, minor = msg.VERSION
+        # The body's __dict__ directly: one hook call fewer per message.
+        return self.packer.pack([msg.SCHEMA, major, minor, msg.__dict__])
 
 
-def _envelope(msg: Message, oob: list[memoryview] | None) -> bytes:
-    major, minor = msg.VERSION
-    return msgpack.packb([msg.SCHEMA, major, minor, msg], default=_packer_default(oob),
-                         use_bin_type=True)
+_local = threading.local()
+_DTYPE_NAMES: dict[np.dtype, str] = {}
+
+
+def _walker(split: bool) -> _Walker:
+    name = "split" if split else "plain"
+    w = getattr(_local, name, None)
+    if w is None:
+        w = _Walker(split)
+        setattr(_local, name, w)
+    return w
 
 
 def encode(msg: Message) -> bytes:
     """One self-contained payload."""
-    return _envelope(msg, None)
+    w = getattr(_local, "plain", None) or _walker(False)
+    return w.pack(msg)
 
 
 def encode_split(msg: Message) -> tuple[bytes, list[memoryview]]:
-    """A small header and the out-of-band array buffers (concatenate them in order)."""
-    oob: list[memoryview] = []
-    header = _envelope(msg, oob)
-    return header, oob
+    """A small header and the out-of-band array buffers (concatenate them in order).
+
+    The buffers are views of the message's arrays (or `bytes` copies of non-contiguous ones).
+    """
+    w = getattr(_local, "split", None) or _walker(True)
+    w.oob, w.offset = [], 0
+    try:
+        header = w.pack(msg)
+        return header, w.oob
+    finally:
+        w.oob = []
 
 
 def _arrays(oob: memoryview | bytes | None):
@@ -91,20 +130,8 @@ def _arrays(oob: memoryview | bytes | None):
         if ND not in obj:
             return obj
         try:
-            shape = obj["shape"]
-            count = math.prod(shape)
-            if "oob" in obj:
-                if oob is None:
-                    raise DecodeError("array refers to an out-of-band buffer that is missing")
-                arr = np.frombuffer(oob, dtype=obj[ND], count=count, offset=obj["oob"])
-            else:
-                arr = np.frombuffer(obj["data"], dtype=obj[ND])
-                if arr.size != count:
-                    raise ValueError(f"{arr.size} items for shape {shape}")
-            return arr if len(shape) == 1 else arr.reshape(shape)
-        except DecodeError:
-            raise
-        except (TypeError, ValueError, KeyError) as exc:
+            return from_wire(obj, oob)
+        except ValueError as exc:
             raise DecodeError(f"bad array field: {exc}") from exc
 
     return hook
@@ -125,37 +152,49 @@ def peek_schema(payload: bytes | memoryview) -> tuple[str, int, int]:
         raise DecodeError(f"not a msgpack envelope: {exc}") from exc
 
 
-def decode_body(
-    payload: bytes | memoryview, oob: bytes | memoryview | None = None
-) -> tuple[str, int, int, Any]:
-    """Unpack an envelope into (schema, major, minor, plain body) without validation."""
+def _envelope(payload: bytes | memoryview, hook: Any) -> tuple[str, int, int, Any]:
     try:
-        env = msgpack.unpackb(payload, raw=False, object_hook=_arrays(oob), strict_map_key=False)
+        if hook is None:
+            env = msgpack.unpackb(payload, raw=False, strict_map_key=False)
+        else:
+            env = msgpack.unpackb(payload, raw=False, object_hook=hook, strict_map_key=False)
     except DecodeError:
         raise
     except Exception as exc:
         raise DecodeError(f"not msgpack: {type(exc).__name__}: {exc}") from exc
-    if not isinstance(env, list) or len(env) != 4:
+    if type(env) is not list or len(env) != 4:
         raise DecodeError("not a message envelope [schema, major, minor, body]")
     schema, major, minor, body = env
-    if not isinstance(schema, str) or not isinstance(major, int) or not isinstance(minor, int):
+    if type(schema) is not str or type(major) is not int or type(minor) is not int:
         raise DecodeError("envelope header is not (str, int, int)")
     return schema, major, minor, body
 
 
+def decode_body(
+    payload: bytes | memoryview, oob: bytes | memoryview | None = None
+) -> tuple[str, int, int, Any]:
+    """Unpack an envelope into (schema, major, minor, plain body) without validation; arrays
+    anywhere in the body are built (ndarrays)."""
+    return _envelope(payload, _arrays(oob))
+
+
 def decode(model: type[M], payload: bytes | memoryview, oob: bytes | memoryview | None = None) -> M:
-    """Payload to a validated `model`, or DecodeError with the reason."""
-    schema, major, _minor, body = decode_body(payload, oob)
+    """Payload to a validated `model`, or DecodeError with the reason.
+
+    Without out-of-band buffers the body goes to pydantic as msgpack unpacked it: the model's
+    array validators build the arrays from their wire maps (topics/messages/arrays.py).
+    """
+    schema, major, _minor, body = _envelope(payload, None if oob is None else _arrays(oob))
     if schema != model.SCHEMA:
         raise DecodeError(f"schema {schema!r} is not the expected {model.SCHEMA!r}")
     if major > model.VERSION[0]:
         raise DecodeError(
             f"{schema} version {major}.x is newer than this reader's {model.VERSION[0]}.x"
         )
-    if not isinstance(body, dict):
+    if type(body) is not dict:
         raise DecodeError("message body is not a map")
     try:
-        return model.model_validate(body)
+        return model.__pydantic_validator__.validate_python(body)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"]) or "(root)"

@@ -11,7 +11,7 @@ from pydantic import BaseModel
 
 from tests.bus.strategies import model_strategy
 from topics import codec
-from topics.messages import ALL_MESSAGES, CameraFrame, LineReport, Message
+from topics.messages import ALL_MESSAGES, CameraFrame, LidarScan, LineReport, Message
 
 
 def same(a: object, b: object) -> bool:
@@ -57,21 +57,66 @@ def test_random_bytes_raise_only_decode_error(blob: bytes) -> None:
         raise AssertionError("random bytes decoded")
 
 
+def _scan(**arrays: object) -> bytes:
+    good = {"ranges": np.zeros(3, np.float32), "flags": np.zeros(3, np.uint16),
+            "reflectivity": np.zeros(3, np.uint8)}
+    body = {"stamp": 1} | {k: {"__nd__": v.dtype.str, "shape": [3], "data": v.tobytes()}
+                            for k, v in good.items()} | arrays
+    return msgpack.packb(["dex.LidarScan", 1, 0, body])
+
+
 @pytest.mark.parametrize(
-    "payload, reason",
+    "model, payload, reason",
     [
-        (msgpack.packb(["dex.Clock", 1, 0, {"stamp": 1}]), "not the expected"),
-        (msgpack.packb(["dex.LineReport", 2, 0, {"stamp": 1}]), "newer"),
-        (msgpack.packb(["dex.LineReport", 1, 0, {"stamp": -1}]), "field stamp"),
-        (msgpack.packb(["dex.LineReport", 1, 0, {"stamp": 1, "fits": [{"a": 1}]}]), "fits.0"),
-        (msgpack.packb({"stamp": 1}), "envelope"),
-        (msgpack.packb(["dex.LineReport", 1, 0, {"__nd__": "<f8", "shape": [9], "data": b"x"}]),
-         "bad array"),
+        (LineReport, msgpack.packb(["dex.Clock", 1, 0, {"stamp": 1}]), "not the expected"),
+        (LineReport, msgpack.packb(["dex.LineReport", 2, 0, {"stamp": 1}]), "newer"),
+        (LineReport, msgpack.packb(["dex.LineReport", 1, 0, {"stamp": -1}]), "field stamp"),
+        (LineReport, msgpack.packb(["dex.LineReport", 1, 0, {"stamp": 1, "fits": [{"a": 1}]}]),
+         "fits.0"),
+        (LineReport, msgpack.packb({"stamp": 1}), "envelope"),
+        (LineReport, msgpack.packb(["dex.LineReport", 1, 0, [1]]), "not a map"),
+        (LidarScan, _scan(ranges={"__nd__": "<f8", "shape": [9], "data": b"x"}),
+         "field ranges.*bad array"),
+        (LidarScan, _scan(flags={"__nd__": "|O", "shape": [1], "data": b"12345678"}),
+         "field flags.*bad array"),
+        (LidarScan, _scan(ranges={"__nd__": "<f4", "shape": [-1], "data": b"1234"}),
+         "field ranges.*bad array"),
+        (LidarScan, _scan(ranges={"__nd__": "<f4", "shape": "ab", "data": b"1234"}),
+         "field ranges.*bad array"),
+        (LidarScan, _scan(ranges={"__nd__": "<f4", "shape": [3], "oob": 0}),
+         "field ranges.*out-of-band"),
+        (LidarScan, _scan(ranges={"__nd__": "<f4", "shape": [2], "data": b"12345678"}),
+         "lengths differ"),
     ],
 )
-def test_refusals_say_why(payload: bytes, reason: str) -> None:
+def test_refusals_say_why(model: type[Message], payload: bytes, reason: str) -> None:
     with pytest.raises(codec.DecodeError, match=reason):
-        codec.decode(LineReport, payload)
+        codec.decode(model, payload)
+
+
+def test_wire_arrays_of_another_dtype_are_converted() -> None:
+    got = codec.decode(LidarScan, _scan(ranges={"__nd__": "<f8", "shape": [3],
+                                                "data": np.arange(3.0).tobytes()}))
+    assert got.ranges.dtype == np.float32 and got.ranges.tolist() == [0.0, 1.0, 2.0]
+
+
+def test_encoding_is_the_same_from_any_thread_and_after_a_failure() -> None:
+    import threading
+
+    scan = LidarScan(stamp=3, ranges=np.ones(4, np.float32), flags=np.zeros(4, np.uint16),
+                     reflectivity=np.zeros(4, np.uint8))
+    want = codec.encode(scan)
+    bad = LineReport.model_construct(stamp=1, fits=[object()])
+    with pytest.raises(TypeError):
+        codec.encode(bad)
+    assert codec.encode(scan) == want
+    got: list[bytes] = []
+    t = threading.Thread(target=lambda: got.append(codec.encode(scan)))
+    t.start()
+    t.join(5)
+    assert got == [want]
+    non_contiguous = scan.model_copy(update={"ranges": np.ones(8, np.float32)[::2]})
+    assert codec.encode(non_contiguous) == want
 
 
 def test_newer_minor_version_with_extra_field_is_accepted() -> None:

@@ -1,4 +1,4 @@
-"""Base of every bus message, and the numpy array field type.
+"""Base of every bus message, and its numpy array field types (topics/messages/arrays.py).
 
 Every message carries `stamp` (int nanoseconds, the time its data was captured, not sent) and
 `source` (the module or device that produced it), per DESIGN.md "Frames and units".
@@ -10,42 +10,11 @@ accept them.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar
+from typing import ClassVar
 
-import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PlainSerializer, PlainValidator, WithJsonSchema
+from pydantic import BaseModel, ConfigDict, Field
 
-
-def _array_validator(dtype: str | None):
-    want = np.dtype(dtype) if dtype else None
-
-    def validate(value: Any) -> np.ndarray:
-        if isinstance(value, np.ndarray):
-            # Frames are validated by header only: no copy, no pixel scan (notes/zenoh.md).
-            if want is None or value.dtype == want:
-                return value
-            return value.astype(want)
-        try:
-            return np.asarray(value, dtype=want)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"cannot make a {dtype or 'numeric'} array from {type(value).__name__}") from exc
-
-    return validate
-
-
-def _array_json(value: np.ndarray) -> list[Any]:
-    return value.tolist()
-
-
-def array_type(dtype: str | None = None) -> Any:
-    """An ndarray field of `dtype`; JSON shows it as nested lists."""
-    return Annotated[
-        np.ndarray,
-        PlainValidator(_array_validator(dtype)),
-        PlainSerializer(_array_json, when_used="json"),
-        WithJsonSchema({"type": "array", "description": f"ndarray ({dtype or 'any dtype'})"}),
-    ]
-
+from topics.messages.arrays import array_type
 
 ArrayU8 = array_type("uint8")
 ArrayU16 = array_type("uint16")
