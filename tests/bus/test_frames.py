@@ -11,10 +11,11 @@ from tests.conftest import free_port
 from topics.bus import Bus, BusConfig
 
 
-@pytest.mark.parametrize("shm", [1, 0])
-def test_frames_cross_processes_bit_exact(peer, shm: int) -> None:
+@pytest.mark.parametrize("shm, reader_shm", [(1, 1), (0, 0), (1, 0)])
+def test_frames_cross_processes_bit_exact(peer, shm: int, reader_shm: int) -> None:
+    """(1, 0): the publisher puts shared-memory buffers, the reader's link has no SHM."""
     ep = f"tcp/127.0.0.1:{free_port()}"
-    bus = Bus(BusConfig(listen=[ep], shm=bool(shm)))
+    bus = Bus(BusConfig(listen=[ep], shm=bool(reader_shm)))
     try:
         sub = bus.subscriber("dex/camera/test/frame", maxlen=100)
         p = peer("frames", "--connect", ep, "--count", "30", "--rate", "60", "--shm", str(shm),

@@ -41,7 +41,7 @@ class Bus:
         return model or registry.lookup(key).model
 
     def publisher(self, key: str, model: type[Message] | None = None) -> Publisher:
-        pub = Publisher(self.session, key, self.model_of(key, model))
+        pub = Publisher(self.session, key, self.model_of(key, model), shm=self.config.shm)
         self._owned.append(pub)
         return pub
 

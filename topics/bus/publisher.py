@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import zenoh
 
@@ -11,17 +12,27 @@ from topics.bus.wire import Encoder
 from topics.messages import Message
 
 
+def zenoh_options() -> dict[str, Any]:
+    """Options of the zenoh.Publisher under every typed publisher (bench/transport.py declares
+    its raw-Zenoh baseline with the same ones, so that ratio measures only this layer).
+
+    Never drop silently: block on congestion (notes/zenoh.md: zenoh lost nothing with blocking
+    congestion control). Slow readers cannot stall us, because our subscriber callbacks never
+    block: they drop the oldest and count it (topics/bus/subscriber.py).
+    """
+    return {"congestion_control": zenoh.CongestionControl.BLOCK}
+
+
 class Publisher:
     def __init__(
-        self, session: zenoh.Session, key: str, model: type[Message]
+        self, session: zenoh.Session, key: str, model: type[Message], *, shm: bool = True
     ) -> None:
+        """`shm`: put big arrays in explicit shared memory (topics/bus/wire.py); off when the
+        session's shared-memory transport is off."""
         self.key = key
         self.model = model
-        # Never drop silently: block on congestion (notes/zenoh.md: zenoh lost nothing with
-        # blocking congestion control). Slow readers cannot stall us, because our subscriber
-        # callbacks never block: they drop the oldest and count it (topics/bus/subscriber.py).
-        self._pub = session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
-        self._enc = Encoder()
+        self._pub = session.declare_publisher(key, **zenoh_options())
+        self._enc = Encoder(shm=shm)
         self.count = 0
         self._rate_t0 = time.monotonic()
         self._rate_n = 0
