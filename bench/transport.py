@@ -1,13 +1,17 @@
 """Bus transport benchmark (bus issue): one-way latency and throughput between processes.
 
 Three transports in the same run, so the figures are ratios on the same noisy machine:
-- `raw`: zenoh-python with bytes (callback subscribers);
+- `raw`: zenoh-python with bytes (callback subscribers), on the same session config (`Bus`) and
+  publisher options (`topics.bus.publisher.zenoh_options()`) as the typed layer, so the
+  typed/raw ratio measures only the layer's own work;
 - `typed`: this layer (topics.bus: codec envelope, pydantic validation, SHM for frames);
 - `zmq`: pyzmq PUB/SUB over tcp loopback.
 
 Latency is measured ping-pong, as zenoh's own z_ping/z_pong do: one process sends, the other
 answers each message with the same message, and one-way latency is half the round trip. Every
-hop of `typed` decodes and validates the message and encodes it again. (Sending at a fixed low
+hop of `typed` decodes and validates the message and encodes it again; the pinger builds a new
+message for every ping (for frames from a plain numpy array, so its pixels take the scratch copy
+of topics/bus/wire.py; the ponger sends back the frame it received). (Sending at a fixed low
 rate instead measures mostly how cold the CPU caches are between messages on a shared machine:
 after a 5 ms idle gap the same Python decode costs 10x more.)
 
@@ -110,8 +114,10 @@ class Endpoint:
                 self._thread.start()
             return
         if self.kind == "raw":
-            if out_key:
-                self._zp = self.bus.session.declare_publisher(key + out_key)
+            from topics.bus.publisher import zenoh_options
+
+            if out_key:  # the same session config and publisher options as the typed layer
+                self._zp = self.bus.session.declare_publisher(key + out_key, **zenoh_options())
             if in_key:
                 self.bus.session.declare_subscriber(
                     key + in_key, lambda s: on_seq(struct.unpack_from("<q", s.payload.to_bytes())[0]))
