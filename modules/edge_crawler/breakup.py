@@ -68,20 +68,18 @@ def thin_centreline(pts: np.ndarray, max_width: float) -> np.ndarray | None:
     outline has two sides at every position along it; its centre is where the line is."""
     span = pts.max(axis=0) - pts.min(axis=0)
     ax = 1 if span[1] >= span[0] else 0
-    t, v = pts[:, ax], pts[:, 1 - ax].astype(float)
-    t0 = int(t.min())
-    idx = t - t0
-    n = int(idx.max()) + 1
-    cnt = np.bincount(idx, minlength=n)
-    lo = np.full(n, np.inf)
-    hi = np.full(n, -np.inf)
-    np.minimum.at(lo, idx, v)
-    np.maximum.at(hi, idx, v)
-    has = cnt > 0
-    if not has.any() or float((hi[has] - lo[has]).max()) > max_width:
+    t, v = pts[:, ax], pts[:, 1 - ax]
+    # Both sides' positions at each t: sorted by (t, v), a run of equal t starts at its
+    # smallest v and ends at its largest (one sort instead of slow ufunc.at scatters).
+    order = np.lexsort((v, t))
+    ts, vs = t[order], v[order].astype(float)
+    first = np.flatnonzero(np.r_[True, ts[1:] != ts[:-1]])
+    last = np.r_[first[1:] - 1, len(ts) - 1]
+    lo, hi = vs[first], vs[last]
+    if not len(first) or float((hi - lo).max()) > max_width:
         return None
-    mid = 0.5 * (lo[has] + hi[has])
-    tt = np.flatnonzero(has) + t0
+    mid = 0.5 * (lo + hi)
+    tt = ts[first]
     out = np.column_stack([mid, tt]) if ax == 1 else np.column_stack([tt, mid])
     return np.round(out).astype(pts.dtype)
 

@@ -111,12 +111,19 @@ def _split(arr: np.ndarray, lengths: list[int]) -> list[np.ndarray]:
     return np.split(arr, np.cumsum(lengths)[:-1]) if lengths else []
 
 
-def in_range_runs(pix: np.ndarray, ok: np.ndarray) -> list[np.ndarray]:
-    """The contiguous stretches of an ordered curve whose pixels are all `ok`."""
-    if not ok.any():
+def in_range_runs(curves: list[np.ndarray], ok_px: np.ndarray) -> list[tuple[np.ndarray, int]]:
+    """The contiguous stretches of each ordered curve whose pixels are all `ok_px`, with the
+    curve's index, in curve order (all curves in one pass)."""
+    if not curves:
         return []
-    edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0]))
-    return [pix[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    pix = np.vstack(curves)
+    ok = ok_px[pix[:, 1], pix[:, 0]]
+    same = np.repeat(np.arange(len(curves)), [len(c) for c in curves])
+    same = same[1:] == same[:-1]  # pixel k + 1 continues pixel k's curve
+    starts = np.flatnonzero(ok & ~np.r_[False, ok[:-1] & same])
+    ends = np.flatnonzero(ok & ~np.r_[ok[1:] & same, False]) + 1
+    owner = np.searchsorted(np.cumsum([len(c) for c in curves]), starts, side="right")
+    return [(pix[a:b], int(k)) for a, b, k in zip(starts.tolist(), ends.tolist(), owner.tolist(), strict=True)]
 
 
 class EdgeCrawler:
@@ -128,6 +135,7 @@ class EdgeCrawler:
         self._mask_for: GroundTable | None = None
         self._mask = np.zeros((0, 0), bool)
         self._xdir_for: GroundTable | None = None
+        self._sources = frozenset({self.p.name})
         self._xdir = np.zeros((0, 0, 2))
 
     def preprocess(self, bgr: np.ndarray) -> dict[str, np.ndarray]:
@@ -168,6 +176,7 @@ class EdgeCrawler:
         det.curves = _split(view.to_full(np.vstack([cv.pixels for cv in curves])) if curves else np.zeros((0, 2)),
                             [len(cv.pixels) for cv in curves])
         ok_px = self._in_range_mask(table)
+        kept_curves: list[tuple[np.ndarray, Curve]] = []
         for cv, full in zip(curves, det.curves, strict=True):
             # 7.2.1: closed curves are kept whatever their length or strength (curbs).
             if not cv.closed and (len(cv.pixels) < p.min_length_px or cv.strength < p.min_strength):
@@ -177,13 +186,14 @@ class EdgeCrawler:
             if cv.closed and p.thin_closed_px > 0:
                 centre = thin_centreline(pix, p.thin_closed_px)
                 pix = pix if centre is None else centre
-            # Only the stretches on the ground in range can ever be fitted (7.2.3), so the
-            # costly breakup sees just those (sky, far hills and trees drop out here).
-            for run in in_range_runs(pix, ok_px[pix[:, 1], pix[:, 0]]):
-                if len(run) < p.min_length_px:
-                    later.append(("range", run, None))
-                    continue
-                runs.append((run, cv))
+            kept_curves.append((pix, cv))
+        # Only the stretches on the ground in range can ever be fitted (7.2.3), so the costly
+        # breakup sees just those (sky, far hills and trees drop out here).
+        for run, k in in_range_runs([px for px, _ in kept_curves], ok_px):
+            if len(run) < p.min_length_px:
+                later.append(("range", run, None))
+            else:
+                runs.append((run, kept_curves[k][1]))
         # 7.2.2 for all runs at once (level by level on concatenated arrays; same result).
         kept, dropped = break_up_many([r for r, _ in runs], p.breakup_mse, p.breakup_chord, p.min_length_px)
         later += [("breakup", d, None) for d in dropped]
@@ -261,7 +271,7 @@ class EdgeCrawler:
     def _make_fit(self, coeffs: np.ndarray, strength: float, start: float, far: float, valid: float) -> Fit:
         a, b, c = (float(v) for v in coeffs)
         return Fit(a=a, b=b, c=c, valid_length=valid, start=start, strength=self._confidence(strength, start, far),
-                   sources=frozenset({self.p.name}), kind=LineKind.EDGE)
+                   sources=self._sources, kind=LineKind.EDGE)
 
     def _rising(self, cands: list[Candidate], table: GroundTable,
                 grads: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> np.ndarray:
