@@ -4,8 +4,10 @@ The Texture Road Detector's method (6.3: a texture classification, boundary line
 they meet the texture boundary, RANSAC on their ends) on a side camera, with the lines
 propagating vertically: each column grows up from the bottom of the image (the ground just
 beside the vehicle) until it meets the texture boundary, and a single fit is found per camera.
-The texture is detect_common.texture's local variance; the boundary is measured in each frame
-between the road's and the outside's texture levels (`columns.py`, our addition).
+The texture is detect_common.texture's local variance, by default normalised by the local mean
+(a shadow scales both alike, so shadow edges on the road do not read as texture); the boundary
+is measured in each frame between the road's and the outside's texture levels (`columns.py`),
+and placed by brightness (our additions, see docs/detectors.md).
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ class SideCameraParams(BaseModel):
     name: str = Field("side_camera", description="detector name (LineFit.source)")
     side: Literal["left", "right"] = Field("left", description="which side the camera looks at")
     plane: str = Field("gray", description="image plane classified")
+    texture: Literal["variance", "normalised"] = Field("normalised", description="texture measure: log local "
+                                                       "variance, or that less 2 log local mean (shadow-free)")
     downsample: int = Field(4, ge=1, le=16, description="image size divisor (640x480 -> 160x120)")
     window: int = Field(7, ge=3, description="px: local-variance window")
     seed_near: float = Field(0.0, description="m: the road seed patch starts this far ahead")
@@ -81,6 +85,16 @@ class SideCameraParams(BaseModel):
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
+def texture_of(gray: np.ndarray, window: int, kind: str) -> np.ndarray:
+    """detect_common.texture's log local variance; 'normalised' subtracts 2 log of the local mean
+    (the log of the squared coefficient of variation), which a shadow leaves unchanged."""
+    tex = local_variance(gray, window)
+    if kind == "normalised":
+        mean = cv2.boxFilter(gray.astype(np.float32), -1, (window, window), borderType=cv2.BORDER_REFLECT)
+        tex = tex - 2.0 * np.log(mean + 1.0)
+    return tex
+
+
 class SideCamera:
     def __init__(self, params: SideCameraParams | None = None) -> None:
         self.p = params or SideCameraParams()
@@ -93,7 +107,7 @@ class SideCamera:
         h0, w0 = bgr.shape[:2]
         w, h = max(8, w0 // p.downsample), max(8, h0 // p.downsample)
         small = cv2.resize(bgr, (w, h), interpolation=cv2.INTER_AREA)
-        tex = local_variance(plane(small, p.plane), p.window)
+        tex = texture_of(plane(small, p.plane), p.window, p.texture)
         view = ScaledView.of(cal, cal.size, (w, h))
         sign = -1.0 if p.side == "left" else 1.0
         yy, xx = np.meshgrid(np.linspace(p.seed_near, p.seed_far, 8),

@@ -15,6 +15,7 @@ from modules.side_camera.columns import (
     road_share,
     step_tops,
 )
+from modules.side_camera.core import texture_of
 
 CAL = side_camera(left=False).calibration("side_right")
 
@@ -31,6 +32,16 @@ def test_levels_are_measured_from_the_frame_and_none_off_the_road() -> None:
     lv_off = measure_levels(tex, off)
     assert lv_off is not None and lv_off.contrast == 0.0
     assert measure_levels(tex, np.zeros(tex.shape, bool)) is None
+
+
+def test_normalised_texture_is_the_same_in_a_shadow() -> None:
+    rng = np.random.default_rng(4)
+    sunlit = 140 + rng.normal(0, 12, (60, 80))
+    img = np.clip(np.vstack([sunlit, sunlit * 0.5]), 0, 255).astype(np.uint8)  # the lower half shaded
+    for kind, same in (("normalised", True), ("variance", False)):
+        tex = texture_of(img, 7, kind)
+        gap = abs(float(np.median(tex[10:50])) - float(np.median(tex[70:110])))
+        assert (gap < 0.1) is same, (kind, gap)  # variance: 2 ln 2 = 1.39 lower in the shade
 
 
 def test_road_share_runs_between_the_levels() -> None:
