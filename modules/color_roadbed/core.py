@@ -144,10 +144,11 @@ class ColorRoadbed:
         # little beyond it (a band: sidewalk, grass strip), and one whose row's other end lies
         # in the image but is no edge (the road is wider than the window there).
         band = np.zeros(2 * n, dtype=bool)
-        if p.band_weight > 0:
-            px_m = np.concatenate([wpx, wpx]) / width_m
-            band = road_beyond(vv, x, out, 0.5 * (lo + hi), np.maximum(1, np.round(p.beyond_reach * px_m)),
-                               np.maximum(2, np.round(p.beyond_run * px_m)))
+        if p.band_weight > 0 and keep.any():
+            px_m = np.concatenate([wpx, wpx])[keep] / width_m
+            band[keep] = road_beyond(vv[keep], x[keep], out[keep], 0.5 * (lo + hi)[keep],
+                                     np.maximum(1, np.round(p.beyond_reach * px_m)),
+                                     np.maximum(2, np.round(p.beyond_run * px_m)))
         lone = np.roll(in_img & ~keep, n)  # row i's other end is row i + n's (mod 2n)
         kl, kr = keep[:n], keep[n:]
         left = np.column_stack([x[:n], rows])[kl]
