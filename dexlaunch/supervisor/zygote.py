@@ -61,8 +61,8 @@ class _Batch:
     """Modules forked one after the other start together, once the last of them is forked.
 
     Modules that ran at once took the CPU from the zygote while it was still forking: on
-    2 cores, its 12 forks (2.4 ms of CPU each) took 160 ms, 140 of them waiting for a CPU
-    (/proc/PID/schedstat), and 60 ms with the modules held back. From the router's opening
+    2 cores, its 12 forks (2.4 ms of CPU each) took a median 280 ms, mostly waiting for a CPU
+    (/proc/PID/schedstat), and 140 ms with the modules held back. From the router's opening
     to all 12 live: 80 ms sooner, median of 7 paired runs (6 sooner). Each module of a batch
     first reads one byte from `r`; the zygote writes one per module once no other request is
     waiting.
