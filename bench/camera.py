@@ -229,9 +229,12 @@ def run_inprocess(video: Path, rounds: int = 10, frames: int = 60) -> dict[str, 
     bus = Bus(BusConfig(listen=["tcp/127.0.0.1:0"]))
     try:
         pub = bus.publisher("dex/camera/bench/frame")
-        pump = CameraPump(f"file:{video}?pace=0&loop=1", "bench", pub.put, encoding="yuyv")
+        # As the node runs it: converting into one reused bytes-backed buffer.
+        pump = CameraPump(f"file:{video}?pace=0&loop=1", "bench", pub.put, encoding="yuyv",
+                          reuse_buffer=True)
         cam = pump.open()
-        bare = CameraPump(f"file:{video}?pace=0&loop=1", "bench", lambda _m: None, encoding="yuyv")
+        bare = CameraPump(f"file:{video}?pace=0&loop=1", "bench", lambda _m: None, encoding="yuyv",
+                          reuse_buffer=True)
         bare_cam = bare.open()
         cap = cv2.VideoCapture(str(video), cv2.CAP_FFMPEG)
 

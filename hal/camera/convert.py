@@ -13,7 +13,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from topics.messages import PixelEncoding
+from topics.messages import CHANNELS, PixelEncoding
 
 E = PixelEncoding
 
@@ -37,18 +37,30 @@ def to_bgr(data: np.ndarray, encoding: PixelEncoding | str) -> np.ndarray:
     return cv2.cvtColor(data, _TO_BGR[enc])
 
 
-def from_bgr(img: np.ndarray, encoding: PixelEncoding | str) -> np.ndarray:
-    """Pixels in `encoding` from a BGR image; 4:2:2 needs an even width."""
+def from_bgr(img: np.ndarray, encoding: PixelEncoding | str, out: np.ndarray | None = None) -> np.ndarray:
+    """Pixels in `encoding` from a BGR image; 4:2:2 needs an even width.
+
+    `out`: an array to write them into when its shape and type fit (cvtColor's dst); otherwise
+    a new one is returned."""
     enc = E(encoding)
     if enc is E.BGR8:
         return img
     if enc in (E.YUYV, E.UYVY) and img.shape[1] % 2:
         raise ValueError(f"YUV 4:2:2 needs an even width, got {img.shape[1]}")
-    return cv2.cvtColor(img, _FROM_BGR[enc])
+    return cv2.cvtColor(img, _FROM_BGR[enc], dst=out)
 
 
-def convert(data: np.ndarray, src: PixelEncoding | str, dst: PixelEncoding | str) -> np.ndarray:
-    """Pixels from `src` to `dst` encoding, by the cheapest exact path."""
+def out_shape(height: int, width: int, encoding: PixelEncoding | str) -> tuple[int, ...]:
+    """The array shape of a height x width image in `encoding`."""
+    ch = CHANNELS[E(encoding)]
+    return (height, width) if ch == 1 else (height, width, ch)
+
+
+def convert(data: np.ndarray, src: PixelEncoding | str, dst: PixelEncoding | str,
+            out: np.ndarray | None = None) -> np.ndarray:
+    """Pixels from `src` to `dst` encoding, by the cheapest exact path.
+
+    `out` is used (and returned) when the last step is a cvtColor from BGR and it fits."""
     s, d = E(src), E(dst)
     if s is d:
         return data
@@ -57,4 +69,4 @@ def convert(data: np.ndarray, src: PixelEncoding | str, dst: PixelEncoding | str
         return np.ascontiguousarray(data[:, :, ::-1])
     if d is E.MONO8 and s in (E.YUYV, E.UYVY):
         return np.ascontiguousarray(data[:, :, 0 if s is E.YUYV else 1])
-    return from_bgr(to_bgr(data, s), d)
+    return from_bgr(to_bgr(data, s), d, out)

@@ -63,6 +63,7 @@ class CameraNode(Module):
         self.pump = CameraPump(
             p.spec, p.camera_id, self.out.put, calibration_id=p.calibration_id,
             encoding=p.encoding, fps=p.fps, source=self.name, read_timeout_s=p.read_timeout_s,
+            reuse_buffer=True,  # Publisher.put has copied the pixels when it returns
         )
         self._loop = asyncio.get_running_loop()
         self.spawn_thread(self._capture)

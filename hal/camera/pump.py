@@ -12,8 +12,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from hal.camera.base import Camera
-from hal.camera.convert import convert
+from hal.camera.convert import convert, out_shape
 from hal.camera.errors import (
     CameraDisconnected,
     CameraError,
@@ -24,6 +26,7 @@ from hal.camera.frame import Frame, to_message
 from hal.camera.pacing import Decimator, LateReads, SequenceGaps
 from hal.camera.registry import open_camera
 from hal.camera.spec import CameraSpec, parse_spec
+from topics.bus.wire import frame_buffer
 from topics.messages import CameraFrame, PixelEncoding
 
 log = logging.getLogger("hal.camera")
@@ -72,6 +75,7 @@ class CameraPump:
         self, spec: str, camera_id: str, publish: Callable[[CameraFrame], None], *,
         calibration_id: str = "", encoding: PixelEncoding | str = PixelEncoding.YUYV,
         fps: float = 0.0, source: str = "", read_timeout_s: float = 1.0,
+        reuse_buffer: bool = False,
     ) -> None:
         self.spec = with_fps(parse_spec(spec), fps)
         self.camera_id = camera_id
@@ -87,6 +91,12 @@ class CameraPump:
         self._late: LateReads | None = None
         self._decimator: Decimator | None = None
         self.rate_warning = ""
+        # One bytes-backed output array, converted into frame after frame: the bus copies such
+        # pixels straight into shared memory, skipping its scratch copy (topics/bus/wire.py).
+        # Only for a `publish` that has copied the pixels when it returns (Publisher.put): the
+        # next frame overwrites the last message's data.
+        self.reuse_buffer = reuse_buffer
+        self._out: np.ndarray | None = None
 
     # ---- one camera session ------------------------------------------------------------------
     def open(self) -> Camera:
@@ -125,9 +135,16 @@ class CameraPump:
         return msg
 
     def message(self, frame: Frame) -> CameraFrame:
-        frame.data = convert(frame.data, frame.encoding, self.encoding)
+        out = self._out_buffer(frame.height, frame.width) if self.reuse_buffer else None
+        frame.data = convert(frame.data, frame.encoding, self.encoding, out)
         frame.encoding = self.encoding
         return to_message(frame, self.camera_id, self.calibration_id, self.source)
+
+    def _out_buffer(self, height: int, width: int) -> np.ndarray:
+        shape = out_shape(height, width, self.encoding)
+        if self._out is None or self._out.shape != shape:
+            self._out = frame_buffer(shape)
+        return self._out
 
     def close(self) -> None:
         if self.camera is not None:

@@ -41,6 +41,29 @@ def test_frames_converted_once_to_the_bus_encoding(tmp_path: Path) -> None:
     assert np.abs(to_bgr(msg.data, msg.encoding).astype(int) - src.data).max() <= 2
 
 
+
+def test_reused_buffer_is_bytes_backed_and_each_frame_is_right_when_published(tmp_path: Path) -> None:
+    path = write_avi(tmp_path / "r.avi", 4)
+    plain: list[np.ndarray] = []
+    ref = CameraPump(f"file:{path}?pace=0", "c", lambda m: plain.append(m.data.copy()), encoding="yuyv")
+    ref.run(threading.Event())
+    seen: list[np.ndarray] = []
+    buffers: set[int] = set()
+
+    def publish(msg: CameraFrame) -> None:  # copies before it returns, as Publisher.put does
+        seen.append(msg.data.copy())
+        buffers.add(id(msg.data))
+        owner = msg.data
+        while isinstance(owner, (np.ndarray, memoryview)):  # the memory under the array
+            owner = owner.base if isinstance(owner, np.ndarray) else owner.obj
+        assert isinstance(owner, bytearray)  # what the bus copies straight into shared memory
+
+    pump = CameraPump(f"file:{path}?pace=0", "c", publish, encoding="yuyv", reuse_buffer=True)
+    pump.run(threading.Event())
+    assert len(seen) == 4 and all(np.array_equal(a, b) for a, b in zip(seen, plain, strict=True))
+    assert len(buffers) == 1  # one array, converted into frame after frame
+    assert [value_of(to_bgr(a, "yuyv")) for a in seen] == [0, 1, 2, 3]
+
 def test_decimation_to_the_node_rate(tmp_path: Path) -> None:
     rows = [StampRow(i, 10**9 + round(i * 1e9 / 30)) for i in range(30)]
     folder = write_pngs(tmp_path / "f", 30, rows=rows)
