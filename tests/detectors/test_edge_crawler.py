@@ -218,3 +218,19 @@ def test_context_lowers_a_sidewalk_below_the_lane_lines() -> None:
     # dashes, a low 7.3 score) still stays above the strip's edges.
     assert best(with_ctx, 1.8) == best(without, 1.8) > 0.9
     assert best(with_ctx, -1.8) > max(best(with_ctx, 3.7), best(with_ctx, 5.5))
+
+
+def test_in_range_runs_of_many_curves() -> None:
+    """The in-range stretches of all curves in one pass: split where a curve leaves the range
+    and at every curve's end, each with its curve's index, in order."""
+    from modules.edge_crawler.core import in_range_runs
+
+    ok = np.zeros((10, 10), bool)
+    ok[:, :5] = True  # columns 0-4 in range
+    a = np.array([[i, 0] for i in range(8)])  # 0-4 in, 5-7 out
+    b = np.array([[7, 1], [3, 1], [4, 1], [8, 1], [2, 1]])  # out, in, in, out, in
+    c = np.array([[1, 2], [2, 2]])  # in, and right after b's last in-range pixel
+    runs = in_range_runs([a, b, c], ok)
+    assert [(r.tolist(), k) for r, k in runs] == [
+        (a[:5].tolist(), 0), (b[1:3].tolist(), 1), (b[4:].tolist(), 1), (c.tolist(), 2)]
+    assert in_range_runs([], ok) == [] and in_range_runs([a[5:]], ok) == []
