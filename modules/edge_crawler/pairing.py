@@ -99,6 +99,8 @@ def rising(segments: list[np.ndarray], plane: list[int], xdir: np.ndarray,
     """Per segment of (i, j) pixels, the mean image gradient (Sobel gx, gy of `grads[plane]`)
     along the ground's +x across it: > 0 where the image gets brighter to the right (the left
     edge of a bright stripe), < 0 at its right edge, about 0 inside it."""
+    if not segments:
+        return np.zeros(0)
     lens = [len(sg) for sg in segments]
     pix = np.vstack(segments)
     ids = np.repeat(np.arange(len(lens)), lens)
