@@ -67,8 +67,11 @@ class SideCameraParams(BaseModel):
                             "judged with its neighbours)")
     level_contrast: float = Field(15.0, ge=0, description="grey levels between road and outside brightness below "
                                   "which the texture top is kept")
-    gate_sigma: float = Field(2.0, ge=0, description="road spreads of brightness still road (the brightness gate)")
-    gate_band: float = Field(20.0, ge=0, description="grey levels over which the brightness gate falls to 0 (0 = off)")
+    gate_plane: str = Field("chroma", description="plane of the gate: a colour plane, 'gray', or 'chroma' "
+                            "(100 (2G - R - B) / (R + G + B): green against grey, unchanged in a shadow); '' = off")
+    gate_sigma: float = Field(2.0, ge=0, description="road spreads (of the gate plane at the seed) still road")
+    gate_band: float = Field(20.0, ge=0, description="gate-plane units beyond that over which the gate falls to 0 "
+                             "(0 = off)")
     outset: float = Field(3.0, description="px a texture-only column top is moved out (up): the variance window "
                           "reads road next to the boundary as rough (half the window); not applied to tops placed by "
                           "brightness")
@@ -83,6 +86,14 @@ class SideCameraParams(BaseModel):
                                                                           min_points=6, count_norm=30))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     seed: int = Field(0, description="random seed of the RANSAC draws")
+
+
+def gate_values(bgr: np.ndarray, name: str) -> np.ndarray:
+    """The gate's plane: `plane()`'s, or 'chroma', an excess-green chromaticity (float32)."""
+    if name != "chroma":
+        return plane(bgr, name).astype(np.float32)
+    b, g, r = (bgr[:, :, k].astype(np.float32) for k in range(3))
+    return 100.0 * (2.0 * g - r - b) / (r + g + b + 1.0)
 
 
 def texture_of(gray: np.ndarray, window: int, kind: str) -> np.ndarray:
@@ -120,9 +131,9 @@ class SideCamera:
         share = road_share(tex, levels, p.split)
         top = column_tops(share, cols, p.min_boundary, p.refine)
         outset = np.full(len(cols), p.outset)
-        if p.gate_band > 0 and p.level_plane:
-            gated = column_tops(np.minimum(share, self._brightness_gate(plane(small, p.level_plane), seed)), cols,
-                                p.min_boundary, p.refine)
+        if p.gate_band > 0 and p.gate_plane:
+            gated = column_tops(np.minimum(share, self._gate(gate_values(small, p.gate_plane), seed)),
+                                cols, p.min_boundary, p.refine)
             # Where the brightness stopped a column first, its top is not a variance window's.
             by_gate = ~(gated <= top + 1.0)
             outset[by_gate] = 0.0
@@ -151,9 +162,9 @@ class SideCamera:
         det.fits = self.consistency.apply([f.fit for f in found])
         return det
 
-    def _brightness_gate(self, values: np.ndarray, seed: np.ndarray) -> np.ndarray:
-        """Road share by brightness: 1 within `gate_sigma` road spreads of the seed's level, 0
-        another `gate_band` grey levels beyond (a surface change: grass, a sidewalk)."""
+    def _gate(self, values: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        """Road share by the gate plane: 1 within `gate_sigma` road spreads of the seed's level, 0
+        another `gate_band` beyond (a surface change: grass; by chromaticity, not a shadow)."""
         p = self.p
         v = cv2.blur(values.astype(np.float32), (3, 3))
         road = float(np.median(v[seed]))

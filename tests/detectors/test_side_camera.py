@@ -83,25 +83,36 @@ def test_nothing_reported_when_the_seed_is_off_the_road() -> None:
     assert det.fits == []
 
 
-def _ramped(rows_road: int, ramp: int) -> np.ndarray:
-    """Bottom `rows_road` rows smooth grey road (130) that darkens over `ramp` rows to a smooth
-    strip (60), rough ground above from row 150 (as hal.sim's quad: the grass strip before a
-    sidewalk reads smooth at that range, and a gradual edge makes no variance ridge)."""
+def _ramped(rows_road: int, ramp: int, strip=(45.0, 110.0, 70.0), shade: float = 1.0) -> np.ndarray:
+    """Bottom `rows_road` rows smooth grey road (BGR 130) turning over `ramp` rows into a smooth
+    strip of colour `strip`, rough ground above from row 150 (as hal.sim's quad: the grass strip
+    before a sidewalk reads smooth at that range, and a gradual edge makes no variance ridge).
+    The road's lowest 100 rows are darkened by `shade` (a tree's shadow over the seed)."""
     rng = np.random.default_rng(2)
-    img = np.kron(60 + rng.normal(0, 40, (120, 160)), np.ones((4, 4)))  # rough at the working scale
-    j = np.arange(150, 480)[:, None]
-    start = 480 - rows_road
-    level = 60 + 70 * np.clip((j - (start - ramp)) / ramp, 0, 1)
-    img[150:] = level + rng.normal(0, 3, (330, 640))
-    return np.repeat(np.clip(img, 0, 255).astype(np.uint8)[:, :, None], 3, axis=2)
+    img = np.repeat(np.kron(60 + rng.normal(0, 40, (120, 160)), np.ones((4, 4)))[:, :, None], 3, axis=2)
+    j = np.arange(150, 480)[:, None, None]
+    t = np.clip((j - (480 - rows_road - ramp)) / ramp, 0, 1)  # 0 strip .. 1 road
+    img[150:] = np.asarray(strip) * (1 - t) + 130.0 * t + rng.normal(0, 3, (330, 640, 1))
+    img[380:] *= shade
+    return np.clip(img, 0, 255).astype(np.uint8)
 
 
-def test_the_brightness_gate_stops_at_a_surface_change() -> None:
-    img = _ramped(200, 80)  # road to full row 280, darkening to 200; smooth strip to 150
+def test_the_gate_stops_at_a_surface_change() -> None:
+    img = _ramped(200, 80)  # road to full row 280, turning green to 200; smooth strip to 150
     on = SideCamera(SideCameraParams(side="right")).detect(img, CAL).points[:, 1]
     off = SideCamera(SideCameraParams(side="right", gate_band=0.0, level_plane="")).detect(img, CAL).points[:, 1]
     assert on.size > 20 and 200 < float(np.median(on)) < 285, np.median(on)
     assert off.size == 0 or float(np.median(off)) < 170, np.median(off)  # texture alone runs on
+
+
+def test_the_gate_does_not_stop_at_a_shadow_edge() -> None:
+    """The same view with the seed in a shadow (light x0.55 below row 380): the chromaticity gate
+    and the normalised texture see one road; a brightness gate stops at the shadow's edge."""
+    img = _ramped(200, 80, shade=0.55)
+    chroma = SideCamera(SideCameraParams(side="right")).detect(img, CAL).points[:, 1]
+    blue = SideCamera(SideCameraParams(side="right", gate_plane="blue")).detect(img, CAL).points[:, 1]
+    assert chroma.size > 20 and 200 < float(np.median(chroma)) < 285, np.median(chroma)
+    assert blue.size == 0 or float(np.median(blue)) > 340, np.median(blue)
 
 
 def test_brightness_places_the_edge_on_an_overgrown_road() -> None:
