@@ -92,6 +92,7 @@ class _Walker:
         return self.packer.pack([msg.SCHEMA, major, minor, msg.__dict__])
 
 
+_unpackb = msgpack.unpackb
 _local = threading.local()
 _DTYPE_NAMES: dict[np.dtype, str] = {}
 
@@ -184,6 +185,15 @@ def decode(model: type[M], payload: bytes | memoryview, oob: bytes | memoryview 
     Without out-of-band buffers the body goes to pydantic as msgpack unpacked it: the model's
     array validators build the arrays from their wire maps (topics/messages/arrays.py).
     """
+    if oob is None:  # the small-message path, inlined (it runs for every message)
+        try:
+            env = _unpackb(payload, raw=False, strict_map_key=False)
+        except Exception as exc:
+            raise DecodeError(f"not msgpack: {type(exc).__name__}: {exc}") from exc
+        if (type(env) is list and len(env) == 4 and env[0] == model.SCHEMA
+                and type(env[1]) is int and env[1] <= model.VERSION[0]
+                and type(env[2]) is int and type(env[3]) is dict):
+            return _validate(model, env[0], env[3])
     schema, major, _minor, body = _envelope(payload, None if oob is None else _arrays(oob))
     if schema != model.SCHEMA:
         raise DecodeError(f"schema {schema!r} is not the expected {model.SCHEMA!r}")
@@ -193,6 +203,10 @@ def decode(model: type[M], payload: bytes | memoryview, oob: bytes | memoryview 
         )
     if type(body) is not dict:
         raise DecodeError("message body is not a map")
+    return _validate(model, schema, body)
+
+
+def _validate(model: type[M], schema: str, body: dict) -> M:
     try:
         return model.__pydantic_validator__.validate_python(body)
     except ValidationError as exc:
