@@ -42,9 +42,10 @@ class ColorRoadbedParams(TrackParams):
     half_width: float = Field(12.0, gt=0, description="m: endpoints farther to the side are dropped")
     min_visible: float = Field(0.5, gt=0, le=1, description="share of a window that must lie inside the image")
     blur: int = Field(3, ge=0, description="Gaussian low-pass kernel on the small image, px")
-    probe: int = Field(3, ge=1, description="px beyond each window end compared with the window")
+    probe: int = Field(3, ge=1, description="end_search 0: px beyond each window end compared with the window")
     min_contrast: float = Field(21.0, ge=0, description="grey levels the outside must score worse than the inside "
-                                "for the end to be an edge (endpoint filtering)")
+                                "for the end to be an edge (endpoint filtering; with end_search, the two levels "
+                                "of the end's split)")
     refine: int = Field(1, ge=0, description="px around each window end searched for the sub-pixel boundary; 0 = off")
     end_search: float = Field(1.0, ge=0, description="m either side of each window end searched for the row's own "
                               "road boundary (ends.py); 0 = the window's ends")
