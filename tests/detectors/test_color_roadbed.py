@@ -99,3 +99,17 @@ def test_a_sidewalk_band_beyond_the_end_lowers_confidence() -> None:
     assert abs(float(a.x_at(8.0)) - 0.5) < 0.2 and b.strength < 0.75 * a.strength
     a, b = by_pos[LinePosition.LEFT_CURB]  # the road's right edge
     assert abs(float(a.x_at(8.0)) + 1.0) < 0.2 and b.strength > 0.9 * a.strength
+
+
+def test_an_end_whose_road_side_does_not_match_the_target_is_no_edge() -> None:
+    """Target mode: |I - target| is about 0 on the road learned. A window end with 60 outside
+    but 25 inside (a sidewalk next to grass, seen with a road target) is not a road edge."""
+    col = np.arange(60)
+    road = np.where((col >= 10) & (col < 40), 2.0, 60.0)
+    strip = np.where((col >= 10) & (col < 40), 25.0, 60.0)
+    v = np.vstack([road, strip])
+    rows, k, wpx = np.array([30, 31]), np.array([10, 10]), np.array([30, 30])
+    for max_inside, kept in ((15.0, [30]), (0.0, [30, 31])):
+        core = ColorRoadbed(ColorRoadbedParams(max_inside=max_inside))
+        left, right, _, _ = core._ends(v, rows, k, wpx, v[:, 10:40].mean(axis=1), 60, 7.2)
+        assert left[:, 1].tolist() == kept and right[:, 1].tolist() == kept
