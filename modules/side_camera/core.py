@@ -48,9 +48,9 @@ class SideCameraParams(BaseModel):
     window: int = Field(7, ge=3, description="px: local-variance window")
     seed_near: float = Field(0.0, description="m: the road seed patch starts this far ahead")
     seed_far: float = Field(3.0, description="m: and ends here")
-    seed_offset: float = Field(1.2, ge=0, description="m: seed patch centre out from the vehicle's centre line "
+    seed_offset: float = Field(1.0, ge=0, description="m: seed patch centre out from the vehicle's centre line "
                                "(just beyond its side: road whatever lane it drives in)")
-    seed_half_width: float = Field(0.2, gt=0, description="m: seed patch half width")
+    seed_half_width: float = Field(0.15, gt=0, description="m: seed patch half width")
     min_contrast: float = Field(1.5, ge=0, description="outside texture level over the road's, in road spreads, "
                                 "below which the frame shows no boundary (seed off the road, or no road)")
     split: float = Field(0.5, ge=0, le=1, description="where between the road (0) and outside (1) texture levels "
