@@ -129,22 +129,23 @@ class SideCamera:
             return det
         cols = np.arange(0, w, p.column_step)
         share = road_share(tex, levels, p.split)
-        top = column_tops(share, cols, p.min_boundary, p.refine)
-        outset = np.full(len(cols), p.outset)
-        if p.gate_band > 0 and p.gate_plane:
-            gated = column_tops(np.minimum(share, self._gate(gate_values(small, p.gate_plane), seed)),
-                                cols, p.min_boundary, p.refine)
-            # Where the brightness stopped a column first, its top is not a variance window's.
-            by_gate = ~(gated <= top + 1.0)
-            outset[by_gate] = 0.0
-            top = gated
+        gated = p.gate_band > 0 and bool(p.gate_plane)
+        both = np.minimum(share, self._gate(gate_values(small, p.gate_plane), seed)) if gated else share
+        top = column_tops(both, cols, p.min_boundary, p.refine)
         good = np.isfinite(top)
         placed = None
         if p.level_plane and good.any():
             placed = self._place_by_level(plane(small, p.level_plane).astype(np.float32), tex, levels.outside, seed,
                                           cols, top)
-        # A texture top lies half a variance window inside the boundary; a brightness-placed one does not.
-        top = top - outset if placed is None else placed
+        if placed is not None:
+            top = placed
+        else:
+            # A texture top lies half a variance window inside the boundary; one the gate
+            # stopped first (lower than the texture alone would) does not.
+            outset = np.full(len(cols), p.outset)
+            if gated:
+                outset[~(top <= column_tops(share, cols, p.min_boundary, p.refine) + 1.0)] = 0.0
+            top = top - outset
         ends = view.to_full(np.column_stack([np.repeat(cols[good], 2), np.column_stack(
             [np.full(good.sum(), h - 1.0), top[good]]).ravel()]))
         det.curves = list(ends.reshape(-1, 2, 2))
