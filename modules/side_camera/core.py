@@ -177,8 +177,9 @@ class SideCamera:
                         cols: np.ndarray, top: np.ndarray) -> np.ndarray | None:
         """Each texture top moved to where the brightness steps from the road's level (the
         seed's median) to the outside's (the median of the clearly rough pixels beyond the
-        tops), searched from `level_below` px inside to `level_above` px beyond, then placed by area over `refine` px;
-        None (the texture tops stand) where the two levels differ by less than `level_contrast`."""
+        tops), searched from `level_below` px inside to `level_above` px beyond, then placed by
+        area over `refine` px; None (the texture tops stand) where the two levels differ by
+        less than `level_contrast`."""
         p = self.p
         h = values.shape[0]
         beyond = np.zeros(values.shape, bool)
