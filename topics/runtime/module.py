@@ -227,13 +227,16 @@ class Module:
             except (NotImplementedError, RuntimeError, ValueError):
                 pass  # not the main thread (tests run modules in threads)
         bus = self._bus
-        # The token first: it is what the launcher and `ps` wait for.
-        token = bus.token(alive_key(self.computer, self.name))
+        token = None
         clock_sub = bus.subscriber("dex/clock", ClockMsg, maxlen=1)
         self.spawn(self._feed_clock(clock_sub))
         status_pub = bus.publisher(f"dex/status/{self.name}", ModuleStatus)
         try:
             await self.setup()
+            # The token once setup is done: it is what the launcher and `ps` take as "running",
+            # so it must mean the module's inputs and outputs exist (a slow setup is bounded by
+            # the launcher's startup_s instead).
+            token = bus.token(alive_key(self.computer, self.name))
             self.state = ModuleState.RUNNING
             self.spawn(self._status_loop(status_pub))
             await self._stop.wait()
@@ -251,7 +254,8 @@ class Module:
                 self.state = ModuleState.STOPPED
                 try:
                     status_pub.put(self.status())
-                    token.undeclare()
+                    if token is not None:
+                        token.undeclare()
                 except Exception:  # noqa: BLE001 - the session may already be gone
                     pass
 
