@@ -17,6 +17,7 @@ import sys
 from dexlaunch.manifest.model import ModuleSpec
 from dexlaunch.supervisor.forked import ForkedProcess, Zygote, death_signal_preexec
 from topics.bus import ENV_BUS, BusConfig
+from topics.bus.config import ENV_ZENOH_RUNTIME, ONE_WORKER
 
 
 def module_argv(spec: ModuleSpec, restarts: int, params: dict[str, object] | None = None,
@@ -32,23 +33,16 @@ def module_argv(spec: ModuleSpec, restarts: int, params: dict[str, object] | Non
     return argv
 
 
-#: Zenoh's tokio runtimes (zenoh-runtime's RON syntax): by default a session runs six worker
-#: threads in five runtimes (app, acc, tx, rx x2, net). Handing them all to one worker cut a
-#: module's Zenoh CPU until all 12 of bench/launch.py were live by about half (18 to 9 ms
-#: each) and its idle CPU by about 40%, on 2 cores; session open costs the same. A module's
-#: `env` or the launcher's own environment can set another value.
-ZENOH_RUNTIME_VAR = "ZENOH_RUNTIME"
-ONE_WORKER = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
-              "rx: (handover: app), net: (handover: app))")
-
-
 def module_env(spec: ModuleSpec, bus: BusConfig) -> dict[str, str]:
     env = dict(os.environ)
     env.update(spec.env)
     env[ENV_BUS] = bus.to_json()
     env.setdefault("PYTHONUNBUFFERED", "1")
-    if not env.get(ZENOH_RUNTIME_VAR):  # empty is a panic in Zenoh, not its default
-        env[ZENOH_RUNTIME_VAR] = ONE_WORKER
+    # One tokio worker (topics/bus/config.py) unless the module's env or ours sets another;
+    # empty is a panic in Zenoh, not its default. Measured here: a module's Zenoh CPU until
+    # all 12 of bench/launch.py were live about halved (18 to 9 ms), idle CPU about -40 %.
+    if not env.get(ENV_ZENOH_RUNTIME):
+        env[ENV_ZENOH_RUNTIME] = ONE_WORKER
     return env
 
 

@@ -21,7 +21,6 @@ from pathlib import Path
 from typing import IO, Any
 
 from dexlaunch.manifest.model import Computer, Manifest, ModuleSpec
-from dexlaunch.supervisor.child import ONE_WORKER, ZENOH_RUNTIME_VAR
 from dexlaunch.supervisor.forked import Zygote
 from dexlaunch.supervisor.slot import Slot
 from dexlaunch.trace import mark
@@ -202,8 +201,6 @@ class Launcher:
         if self.zygote is not None:
             entries = {m.entry.partition(":")[0] for m in self.place.modules}
             self.zygote.attach(loop, sorted(entries))
-        if not os.environ.get(ZENOH_RUNTIME_VAR):  # the router's own runtime, as its modules'
-            os.environ[ZENOH_RUNTIME_VAR] = ONE_WORKER
         try:
             self.bus = Bus(self._router_config())
         except Exception as exc:  # noqa: BLE001 - zenoh.ZError: say it plainly, start nothing
