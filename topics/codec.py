@@ -182,8 +182,9 @@ def decode_body(
 def decode(model: type[M], payload: bytes | memoryview, oob: bytes | memoryview | None = None) -> M:
     """Payload to a validated `model`, or DecodeError with the reason.
 
-    Without out-of-band buffers the body goes to pydantic as msgpack unpacked it: the model's
-    array validators build the arrays from their wire maps (topics/messages/arrays.py).
+    The body goes to pydantic as msgpack unpacked it: the model's array validators build the
+    arrays from their wire maps (topics/messages/arrays.py), out-of-band ones from `oob`, so only
+    fields the model declares as arrays are read as arrays.
     """
     if oob is None:  # the small-message path, inlined (it runs for every message)
         try:
@@ -194,7 +195,7 @@ def decode(model: type[M], payload: bytes | memoryview, oob: bytes | memoryview 
                 and type(env[1]) is int and env[1] <= model.VERSION[0]
                 and type(env[2]) is int and type(env[3]) is dict):
             return _validate(model, env[0], env[3])
-    schema, major, _minor, body = _envelope(payload, None if oob is None else _arrays(oob))
+    schema, major, _minor, body = _envelope(payload, None)
     if schema != model.SCHEMA:
         raise DecodeError(f"schema {schema!r} is not the expected {model.SCHEMA!r}")
     if major > model.VERSION[0]:
@@ -203,12 +204,12 @@ def decode(model: type[M], payload: bytes | memoryview, oob: bytes | memoryview 
         )
     if type(body) is not dict:
         raise DecodeError("message body is not a map")
-    return _validate(model, schema, body)
+    return _validate(model, schema, body, None if oob is None else {"oob": oob})
 
 
-def _validate(model: type[M], schema: str, body: dict) -> M:
+def _validate(model: type[M], schema: str, body: dict, context: dict | None = None) -> M:
     try:
-        return model.__pydantic_validator__.validate_python(body)
+        return model.__pydantic_validator__.validate_python(body, context=context)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"]) or "(root)"

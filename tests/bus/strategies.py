@@ -37,7 +37,7 @@ def for_annotation(ann, meta: list) -> st.SearchStrategy:
         return st.none()
     if ann is np.ndarray:  # ndarray fields: a 1-D array of the field's dtype
         validator = next(m.func for m in meta if isinstance(m, PlainValidator))
-        return hnp.arrays(validator(np.zeros(0)).dtype, st.integers(0, 8))
+        return hnp.arrays(validator(np.zeros(0), None).dtype, st.integers(0, 8))
     if origin is list:
         return st.lists(for_annotation(typing.get_args(ann)[0], []), max_size=4)
     if origin is dict:

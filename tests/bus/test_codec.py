@@ -123,3 +123,17 @@ def test_newer_minor_version_with_extra_field_is_accepted() -> None:
     body = {"stamp": 5, "source": "x", "fits": [], "future_field": 1}
     got = codec.decode(LineReport, msgpack.packb(["dex.LineReport", 1, 7, body]))
     assert got.stamp == 5
+
+
+def test_only_array_fields_are_read_as_arrays() -> None:
+    from topics.messages import ModuleStatus
+
+    odd = {"__nd__": 1, "shape": 2, "data": 3}  # a dict field whose keys look like an array map
+    msg = ModuleStatus(stamp=1, module="m", timeouts=odd)
+    big = CameraFrame(stamp=1, camera_id="c", encoding="mono8", width=640, height=480,
+                      data=np.zeros((480, 640), np.uint8))
+    header, oob = codec.encode_split(msg)
+    assert codec.decode(ModuleStatus, codec.encode(msg)).timeouts == odd
+    assert codec.decode(ModuleStatus, header, b"".join(oob)).timeouts == odd
+    header, oob = codec.encode_split(big)
+    assert codec.decode(CameraFrame, header, b"".join(oob)).data.shape == (480, 640)

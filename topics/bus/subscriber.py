@@ -33,8 +33,11 @@ def declare_decoding(
     from the payload ever reaches module code.
     """
 
+    # A key without wildcards is the only key its samples can carry: skip building it per sample.
+    fixed = key if not any(c in key for c in "*$?#") else None
+
     def on_sample(sample: zenoh.Sample) -> None:
-        k = str(sample.key_expr)
+        k = fixed or str(sample.key_expr)
         try:
             msg = decode_sample(model, sample)
         except DecodeError as exc:

@@ -3,7 +3,8 @@
 On the wire an array is a map `{"__nd__": dtype, "shape": [...], "data": bin}` (or `"oob":
 offset` into a buffer that travels beside the header, for camera frames). The field validator
 accepts that map as well as arrays and lists, so a decoder can hand the plain unpacked body to
-pydantic and build each array exactly once, inside validation (topics/codec.py).
+pydantic and build each array exactly once, inside validation, and only where the model has an
+array (topics/codec.py); out-of-band buffers come as the validation context `{"oob": buffer}`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import math
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import PlainSerializer, PlainValidator, WithJsonSchema
+from pydantic import PlainSerializer, PlainValidator, ValidationInfo, WithJsonSchema
 
 ND = "__nd__"
 
@@ -66,7 +67,7 @@ def _array_validator(dtype: str | None):
     want = np.dtype(dtype) if dtype else None
     frombuffer = np.frombuffer
 
-    def validate(value: Any) -> np.ndarray:
+    def validate(value: Any, info: ValidationInfo) -> np.ndarray:
         if type(value) is dict:
             # The decoder's common case, inlined: a 1-D array of this field's dtype.
             shape, name, data = value.get("shape"), value.get(ND), value.get("data")
@@ -76,7 +77,9 @@ def _array_validator(dtype: str | None):
                     and len(data) == shape[0] * want.itemsize):
                 return frombuffer(data, want)
             if ND in value:
-                value = from_wire(value)
+                # Out-of-band pixels come with the validation context (topics/codec.py).
+                ctx = info.context
+                value = from_wire(value, ctx.get("oob") if type(ctx) is dict else None)
         if isinstance(value, np.ndarray):
             # Frames are validated by header only: no copy, no pixel scan (notes/zenoh.md).
             if want is None or value.dtype is want or value.dtype == want:
