@@ -36,7 +36,8 @@ from topics.messages.lines import RoadContext
 SCENARIOS = REPO / "scenarios"
 # Where the thesis says each works, and where it is weak (6.1-6.5, 10).
 CASES = {
-    "edge_crawler": {"works": ["nqe", "plumbrook"], "weak": ["quad"]},
+    # 10.3-10.4: "generally poor" on Beachwood's rough edges, Plumbrook "similar to Beachwood".
+    "edge_crawler": {"works": ["nqe"], "weak": ["quad", "plumbrook"]},
     "rake_edge": {"works": ["nqe"], "weak": ["beachwood"]},
     "color_roadbed": {"works": ["plumbrook", "beachwood"], "weak": ["quad"]},
     "texture_road": {"works": ["plumbrook", "beachwood"], "weak": ["nqe"]},
