@@ -50,8 +50,8 @@ class DecodeError(ValueError):
 class _Walker:
     """msgpack's hook for what it cannot pack itself (it walks the rest in C), with its Packer.
 
-    One per thread and mode: a Packer is not thread-safe. `oob` is None for self-contained
-    payloads; otherwise it collects the big arrays' buffers of the message being packed.
+    One per thread and mode: a Packer is not thread-safe. With `split`, `oob` collects the big
+    arrays' buffers of the message being packed; otherwise every array goes inline.
     """
 
     def __init__(self, split: bool) -> None:
