@@ -23,6 +23,7 @@ from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView, in_range
 from modules.detect_common.lines import Consistency, RansacSettings, ransac_lines
 from modules.detect_common.result import Detection, Rejected
+from modules.detect_common.seed import seed_mask
 from modules.detect_common.texture import local_variance
 from modules.lanegeom import CameraCalibration
 from modules.side_camera.columns import (
@@ -33,7 +34,6 @@ from modules.side_camera.columns import (
     road_share,
     step_tops,
 )
-from modules.side_camera.seed import seed_mask
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
 

@@ -22,6 +22,7 @@ from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView
 from modules.detect_common.lines import Consistency, RansacSettings
 from modules.detect_common.result import Detection
+from modules.detect_common.seed import seed_mask
 from modules.detect_common.sides import fit_sides
 from modules.detect_common.texture import local_variance, road_mask
 from modules.detect_common.track import CentreTrack, TrackParams
@@ -90,32 +91,13 @@ def classify_texture(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, 
     tex = local_variance(plane(small, p.plane), p.window)
     h, w = tex.shape
     view = ScaledView.of(cal, cal.size, (w, h))
-    seed = np.zeros((h, w), bool)
     if seed_xy is None:
+        seed = np.zeros((h, w), bool)
         seed[h - max(1, seed_rows):, w // 4: 3 * w // 4] = True
     else:
-        ij = np.round(view.to_image(seed_xy))
-        ij = ij[np.all(np.isfinite(ij), axis=1)].astype(int)
-        ij = ij[(ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)]
-        seed[ij[:, 1], ij[:, 0]] = True
-        if seed.sum() < 5:
-            seed = _nearest_ground(view, w, h, seed_xy)
+        seed = seed_mask(view, w, h, seed_xy)
     mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean, p.row_band)
     return mask, view, tex
-
-
-def _nearest_ground(view: ScaledView, w: int, h: int, seed_xy: np.ndarray) -> np.ndarray:
-    """Fallback seed when the patch is out of view (a side camera aimed far out): the 3% of
-    pixels whose ground lies nearest the patch, which is nearest the vehicle."""
-    jj, ii = np.mgrid[0:h, 0:w]
-    xy = view.to_ground(np.column_stack([ii.ravel(), jj.ravel()]))
-    centre = seed_xy.mean(axis=0)
-    d = np.hypot(xy[:, 0] - centre[0], xy[:, 1] - centre[1])
-    d = np.where(np.isfinite(d), d, np.inf)
-    k = max(5, d.size * 3 // 100)
-    seed = np.zeros(d.size, bool)
-    seed[np.argpartition(d, k)[:k]] = True
-    return seed.reshape(h, w) & np.isfinite(d).reshape(h, w)
 
 
 def seed_points(p: TextureParams, centre: np.ndarray, lateral: float = 0.0) -> np.ndarray:
