@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from modules.edge_crawler.arrays import append, offsets, prepend
 from modules.edge_crawler.localfit import poly_fit_t
 
 
@@ -73,8 +74,8 @@ def thin_centreline(pts: np.ndarray, max_width: float) -> np.ndarray | None:
     # smallest v and ends at its largest (one sort instead of slow ufunc.at scatters).
     order = np.lexsort((v, t))
     ts, vs = t[order], v[order].astype(float)
-    first = np.flatnonzero(np.r_[True, ts[1:] != ts[:-1]])
-    last = np.r_[first[1:] - 1, len(ts) - 1]
+    first = np.flatnonzero(prepend(True, ts[1:] != ts[:-1]))
+    last = append(first[1:] - 1, len(ts) - 1)
     lo, hi = vs[first], vs[last]
     if not len(first) or float((hi - lo).max()) > max_width:
         return None
@@ -103,7 +104,7 @@ def _chord_and_far(p: np.ndarray, ids: np.ndarray, first: np.ndarray, last: np.n
 
 def _gather(points: np.ndarray, a: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Segments [a, a + n) of `points` concatenated: (points, segment id per point, offsets)."""
-    first = np.r_[0, np.cumsum(n)[:-1]]
+    first = offsets(n)
     ids = np.repeat(np.arange(len(a)), n)
     return points[a[ids] + (np.arange(int(n.sum())) - first[ids])], ids, first
 
@@ -145,7 +146,7 @@ def break_up_many(runs: list[np.ndarray], mse_cutoff: float, chord_cutoff: float
     `break_up`'s order: along the run) and all discarded pieces."""
     if not runs:
         return [], []
-    offs = np.r_[0, np.cumsum([len(r) for r in runs])]
+    offs = np.cumsum([0, *[len(r) for r in runs]])
     points = np.concatenate(runs).astype(float)
     a, b = offs[:-1].copy(), offs[1:] - 1  # inclusive ends
     kept: list[tuple[np.ndarray, np.ndarray]] = []

@@ -18,6 +18,7 @@ from modules.detect_common.context import is_straight, predicted_fits
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import GroundTable, TableCache, in_range
 from modules.detect_common.result import Detection, Rejected
+from modules.edge_crawler.arrays import append, prepend, split_rows
 from modules.edge_crawler.breakup import break_up_many, thin_centreline
 from modules.edge_crawler.curves import Curve, extract_curves, gradients
 from modules.edge_crawler.localfit import batch_fit_x_of_y
@@ -108,7 +109,7 @@ def _refit(f: Fit, c: float | None = None, strength: float | None = None) -> Fit
 
 def _split(arr: np.ndarray, lengths: list[int]) -> list[np.ndarray]:
     """`arr` cut into consecutive pieces of `lengths` rows."""
-    return np.split(arr, np.cumsum(lengths)[:-1]) if lengths else []
+    return split_rows(arr, np.cumsum(lengths)[:-1]) if lengths else []
 
 
 def in_range_runs(curves: list[np.ndarray], ok_px: np.ndarray) -> list[tuple[np.ndarray, int]]:
@@ -120,8 +121,8 @@ def in_range_runs(curves: list[np.ndarray], ok_px: np.ndarray) -> list[tuple[np.
     ok = ok_px[pix[:, 1], pix[:, 0]]
     same = np.repeat(np.arange(len(curves)), [len(c) for c in curves])
     same = same[1:] == same[:-1]  # pixel k + 1 continues pixel k's curve
-    starts = np.flatnonzero(ok & ~np.r_[False, ok[:-1] & same])
-    ends = np.flatnonzero(ok & ~np.r_[ok[1:] & same, False]) + 1
+    starts = np.flatnonzero(ok & ~prepend(False, ok[:-1] & same))
+    ends = np.flatnonzero(ok & ~append(ok[1:] & same, False)) + 1
     owner = np.searchsorted(np.cumsum([len(c) for c in curves]), starts, side="right")
     return [(pix[a:b], int(k)) for a, b, k in zip(starts.tolist(), ends.tolist(), owner.tolist(), strict=True)]
 

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from modules.edge_crawler.arrays import split_rows
+
 SOBEL_L1_MAX = 2040.0  # |gx| + |gy| of a 3x3 Sobel on 8-bit input
 
 
@@ -64,4 +66,4 @@ def extract_curves(img: np.ndarray, plane: str, canny_low: float, canny_high: fl
     strength = np.bincount(ids, mag[pts[:, 1], pts[:, 0]], len(outer)) / counts / min(strength_norm, SOBEL_L1_MAX)
     cuts = np.cumsum(counts)[:-1]
     return [Curve(pixels=c, strength=min(1.0, float(st)), closed=bool(cl), plane=plane)
-            for c, st, cl in zip(np.split(pts, cuts), strength, closed, strict=True)]
+            for c, st, cl in zip(split_rows(pts, cuts), strength, closed, strict=True)]

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from modules.edge_crawler.arrays import offsets
+
 
 def _solve(m: list[list[float]], r: list[float]) -> list[float] | None:
     """Solve a small symmetric system (2x2 or 3x3) by Cramer's rule; None when singular."""
@@ -73,7 +75,7 @@ def batch_fit_x_of_y(xy_list: list[np.ndarray], orders: np.ndarray) -> tuple[np.
     ids = np.repeat(np.arange(n), lens)
     xy = np.concatenate(xy_list) if n else np.zeros((0, 2))
     x, y = xy[:, 0], xy[:, 1]
-    first = np.r_[0, np.cumsum(lens)[:-1]]
+    first = offsets(lens)
     ymin, ymax = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
     mid, half = 0.5 * (ymax + ymin), 0.5 * (ymax - ymin)
     ok = half >= 0.05

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from modules.edge_crawler.arrays import prepend
+
 
 @dataclass(frozen=True, slots=True)
 class Sampled:
@@ -81,7 +83,7 @@ def nearest_partner_shift(n: int, i: np.ndarray, j: np.ndarray, gap: np.ndarray)
     half = np.concatenate([gap, -gap]) * 0.5
     order = np.lexsort((np.abs(half), fit))  # by fit, nearest partner first
     fit, half = fit[order], half[order]
-    first = np.r_[True, fit[1:] != fit[:-1]]
+    first = prepend(True, fit[1:] != fit[:-1])
     out[fit[first]] = half[first]
     return out
 
