@@ -83,13 +83,10 @@ def confidence_factor(contrast: float, full: float, zero: float) -> float:
     return float(np.clip((zero - contrast) / (zero - full), 0.0, 1.0))
 
 
-def _levels(rows: np.ndarray, edges: np.ndarray, step: int, gap: int, n: int, lo: np.ndarray | None = None,
-            hi: np.ndarray | None = None) -> np.ndarray:
+def _levels(rows: np.ndarray, edges: np.ndarray, step: int, gap: int, n: int) -> np.ndarray:
     """Median of each row's `n` px starting `gap` px past its pixel edge in direction `step`,
-    clipped to the image (and to [lo, hi] when given)."""
+    clipped to the image."""
     start = np.round(edges + step * (0.5 + gap)).astype(int)
     idx = start[:, None] + step * np.arange(n)[None, :]
     idx = np.clip(idx, 0, rows.shape[1] - 1)
-    if lo is not None and hi is not None:
-        idx = np.clip(idx, lo.astype(int)[:, None], hi.astype(int)[:, None])
     return np.median(rows[np.arange(len(edges))[:, None], idx], axis=1)
