@@ -27,3 +27,14 @@ def seed_mask(view: ScaledView, w: int, h: int, patch_xy: np.ndarray) -> np.ndar
     near = np.zeros(d.size, bool)
     near[np.argpartition(d, k)[:k]] = True
     return (near & np.isfinite(d)).reshape(h, w)
+
+
+def patch_points(near: float, far: float, half_width: float, centre: np.ndarray | None = None,
+                 lateral: float = 0.0) -> np.ndarray:
+    """(56, 2) ground points of a seed patch: 8 distances from `near` to `far` m, 7 offsets
+    within +-`half_width` m of the line `centre` (x = a y^2 + b y + c; None: straight ahead),
+    shifted `lateral` m."""
+    yy, xx = np.meshgrid(np.linspace(near, far, 8), np.linspace(-half_width, half_width, 7))
+    y = yy.ravel()
+    x = xx.ravel() + lateral if centre is None else xx.ravel() + centre[0] * y * y + centre[1] * y + centre[2] + lateral
+    return np.column_stack([x, y])

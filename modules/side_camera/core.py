@@ -23,7 +23,7 @@ from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView, in_range
 from modules.detect_common.lines import Consistency, RansacSettings, ransac_lines
 from modules.detect_common.result import Detection, Rejected
-from modules.detect_common.seed import seed_mask
+from modules.detect_common.seed import patch_points, seed_mask
 from modules.detect_common.texture import local_variance
 from modules.lanegeom import CameraCalibration
 from modules.side_camera.columns import (
@@ -121,9 +121,8 @@ class SideCamera:
         tex = texture_of(plane(small, p.plane), p.window, p.texture)
         view = ScaledView.of(cal, cal.size, (w, h))
         sign = -1.0 if p.side == "left" else 1.0
-        yy, xx = np.meshgrid(np.linspace(p.seed_near, p.seed_far, 8),
-                             np.linspace(-p.seed_half_width, p.seed_half_width, 7))
-        seed = seed_mask(view, w, h, np.column_stack([xx.ravel() + sign * p.seed_offset, yy.ravel()]))
+        patch = patch_points(p.seed_near, p.seed_far, p.seed_half_width, lateral=sign * p.seed_offset)
+        seed = seed_mask(view, w, h, patch)
         levels = measure_levels(tex, seed)
         if levels is None or levels.contrast < p.min_contrast:
             return det

@@ -22,7 +22,7 @@ from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView
 from modules.detect_common.lines import Consistency, RansacSettings
 from modules.detect_common.result import Detection
-from modules.detect_common.seed import seed_mask
+from modules.detect_common.seed import patch_points, seed_mask
 from modules.detect_common.sides import fit_sides
 from modules.detect_common.texture import local_variance, road_mask
 from modules.detect_common.track import CentreTrack, TrackParams
@@ -102,10 +102,7 @@ def classify_texture(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, 
 
 def seed_points(p: TextureParams, centre: np.ndarray, lateral: float = 0.0) -> np.ndarray:
     """Ground sample points of the seed patch about the centreline (shifted `lateral` m)."""
-    yy, xx = np.meshgrid(np.linspace(p.seed_near, p.seed_far, 8), np.linspace(-p.seed_half_width, p.seed_half_width, 7))
-    y = yy.ravel()
-    x = xx.ravel() + centre[0] * y * y + centre[1] * y + centre[2] + lateral
-    return np.column_stack([x, y])
+    return patch_points(p.seed_near, p.seed_far, p.seed_half_width, centre, lateral)
 
 
 class TextureRoad:
