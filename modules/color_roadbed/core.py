@@ -26,6 +26,7 @@ from modules.detect_common.result import Detection
 from modules.detect_common.sides import fit_sides
 from modules.detect_common.track import CentreTrack, TrackParams
 from modules.lanegeom import CameraCalibration, Fit
+from modules.lanegeom.ransac import match_cutoff
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
 
@@ -193,8 +194,7 @@ class ColorRoadbed:
 
     def _inliers(self, f: Fit, xy: np.ndarray) -> np.ndarray:
         """Mask of the ground points `xy` that the fit passes within RANSAC's cutoff."""
-        r = self.p.ransac
-        cut = np.interp(xy[:, 1], [5.0, 40.0], [r.cutoff_near, r.cutoff_far])
+        cut = match_cutoff(xy[:, 1], self.p.ransac.params(top_k=1))
         with np.errstate(invalid="ignore"):
             return ((np.abs(xy[:, 0] - f.x_at(xy[:, 1])) <= cut) & (xy[:, 1] >= f.start - 1e-6)
                     & (xy[:, 1] <= f.valid_length + 1e-6))
