@@ -46,6 +46,21 @@ def alive_key(computer: str, name: str) -> str:
     return f"{ALIVE_PREFIX}/{computer or 'local'}/{name}"
 
 
+async def on_schedule(period_s: float, tick: Callable[[], Awaitable[Any]]) -> None:
+    """Await `tick()` every `period_s` s on an absolute schedule, for ever: a slow tick does not
+    make the rate drift, and after an overrun (a blocked loop) the missed ticks are skipped, not
+    caught up with in a burst."""
+    nxt = time.monotonic()
+    while True:
+        await tick()
+        nxt += period_s
+        delay = nxt - time.monotonic()
+        if delay < 0:
+            nxt = time.monotonic()
+            delay = 0
+        await asyncio.sleep(delay)
+
+
 class Module:
     Params: ClassVar[type[BaseModel]] = NoParams
     #: Where an error in a handler or step ends the process (the launcher then restarts it).
@@ -118,19 +133,7 @@ class Module:
         if period_s <= 0:
             raise ValueError(f"{self.name}: period must be > 0 s, not {period_s}")
 
-        async def loop() -> None:
-            # An absolute schedule: a slow step does not make the rate drift.
-            nxt = time.monotonic()
-            while True:
-                await self._call(fn)
-                nxt += period_s
-                delay = nxt - time.monotonic()
-                if delay < 0:
-                    nxt = time.monotonic()  # overran: skip the missed ticks
-                    delay = 0
-                await asyncio.sleep(delay)
-
-        self.spawn(loop())
+        self.spawn(on_schedule(period_s, lambda: self._call(fn)))
 
     def spawn(self, coro: Awaitable[Any]) -> asyncio.Task[Any]:
         task = asyncio.ensure_future(coro)
@@ -205,16 +208,11 @@ class Module:
         )
 
     async def _status_loop(self, pub: Publisher) -> None:
-        # Sleep to absolute deadlines, so the heartbeat stays at 1 Hz however long status() takes.
-        period = self.STATUS_PERIOD_S
-        nxt = time.monotonic()
-        while True:
+        # On an absolute schedule, so the heartbeat stays at 1 Hz however long status() takes.
+        async def beat() -> None:
             pub.put(self.status())
-            nxt += period
-            now = time.monotonic()
-            if nxt < now:
-                nxt = now  # the loop was blocked: beat now, do not catch up with a burst
-            await asyncio.sleep(nxt - now)
+
+        await on_schedule(self.STATUS_PERIOD_S, beat)
 
     async def run(self) -> None:
         """Set up, run until SIGTERM/SIGINT or request_stop(), then shut down cleanly."""
