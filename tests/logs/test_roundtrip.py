@@ -47,11 +47,17 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     assert sum(t == TOPICS[0] for t, _, _ in recorded) == 150
     assert sum(t == TOPICS[1] for t, _, _ in recorded) == 20
 
+    # When each sample reached this process: the hub is a router, and a Zenoh router stamps
+    # every sample it receives (HLC, NTP64), before any Python runs. Zenoh calls subscriber
+    # callbacks on more than one thread here (2 seen), so the order in which callbacks append
+    # is not the order of arrival: on a loaded machine a frame's callback, which copies 900 KB,
+    # appended after the callback of a line that arrived 20-40 ms later.
     got: list[tuple[float, str, bytes]] = []
     lock = threading.Lock()
 
     def on(sample) -> None:
-        arrived = time.monotonic()
+        ts = sample.timestamp
+        arrived = float("nan") if ts is None else ts.get_time_as_ntp64().as_nanos() / 1e9
         att = sample.attachment
         data, _schema, _stamp = from_sample(sample.payload.to_bytes(),
                                             None if att is None else att.to_bytes())
@@ -66,20 +72,11 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     assert code == 0, stderr
     assert "Traceback" not in stderr
     assert wait_until(lambda: len(got) >= len(recorded), 5)
-    for topic in TOPICS:  # every payload, byte for byte, in order on each topic
-        assert [d for _, t, d in got if t == topic] == [d for t, _, d in recorded if t == topic]
-    # Across topics the order is the recorded one, except that two messages on different
-    # topics sent a few ms apart may reach this process's callbacks swapped: they run on
-    # different Zenoh threads, and a thread can wait one GIL switch interval (5 ms) and more on
-    # a loaded machine.
-    index = {(t, d): k for k, (t, _, d) in enumerate(recorded)}
-    order = [index[(t, d)] for _, t, d in got]
-    for a, b in zip(order, order[1:], strict=False):
-        if b < a:
-            assert recorded[a][1] - recorded[b][1] < 10_000_000, (a, b)
-    arrival = np.empty(len(recorded))
-    for (w, _t, _d), k in zip(got, order, strict=True):
-        arrival[k] = w
+    assert all(np.isfinite(w) for w, _, _ in got), "the hub (a router) did not timestamp a sample"
+    got.sort(key=lambda g: g[0])
+    # Every payload, byte for byte, in the recorded order, across topics too.
+    assert [(t, d) for _, t, d in got] == [(t, d) for t, _, d in recorded]
+    arrival = np.array([w for w, _, _ in got])
     played = np.diff(arrival)
     original = np.diff([t for _, t, _ in recorded]) / 1e9
     err = np.abs(played - original)
