@@ -1,15 +1,19 @@
 """Zenoh session configuration (DESIGN.md "Bus semantics", notes/zenoh.md "Configuration").
 
 Peer mode on explicit endpoints, multicast scouting off unless asked for, `scouting/delay` 0 so
-`open()` is fast, and a 2 s lease so a frozen peer is seen gone in about two seconds (a crashed
-one in milliseconds: its sockets close).
+`open()` is fast, and a 1 s lease so a frozen peer is seen gone within a second (measured with
+SIGSTOP: 0.5-0.9 s; a crashed one in milliseconds: its sockets close).
 
 What a module process costs while idle is mostly Zenoh waking up: on this 2-core VM a thread
 wake-up costs about 40 us of CPU, and each link to another peer wakes both ends for every
 keep-alive (lease / keep_alive apart, sent only when the link carries nothing else). Gossip links
 every peer on a host to every other, so that cost grows with the number of modules:
-- the lease is 2 s with 4 keep-alives a lease (Zenoh's advice): half the keep-alives of a 1 s
-  lease, and a keep-alive may now be 1.5 s late before a busy machine drops a healthy link;
+- the lease is 1 s with 2 keep-alives a lease (Zenoh advises 4): a keep-alive every 0.5 s, as
+  with the 2 s lease and 4 keep-alives used before, so the same idle CPU (2.6-3.0 against
+  2.5-3.2 ms/s per peer among 6), while a frozen peer is seen gone within about a second, as
+  `dexlaunch ps` should (the 2 s lease took 1.5-1.9 s). A link drops only when nothing arrives
+  for most of a lease; over loopback TCP a keep-alive is never lost, only late, and 8 busy
+  peers on a machine at load 13-16 lost no link in 60 s;
 - Zenoh runs on one tokio worker (`ZENOH_RUNTIME`, below) instead of six threads in five
   runtimes, so a keep-alive or a frame is one wake-up, not a hand-off between threads.
 """
@@ -45,8 +49,8 @@ class BusConfig:
     multicast: bool = False
     gossip: bool = True
     shm: bool = True  # Zenoh's shared-memory transport between peers on one host
-    lease_ms: int = 2000  # a frozen peer is seen gone after about one lease
-    keep_alive: int = 4  # keep-alives a lease on an idle link
+    lease_ms: int = 1000  # a frozen peer is seen gone after one half to one lease
+    keep_alive: int = 2  # keep-alives a lease on an idle link
 
     def to_json(self) -> str:
         return json.dumps(self.__dict__)
