@@ -48,10 +48,10 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     assert sum(t == TOPICS[1] for t, _, _ in recorded) == 20
 
     # When each sample reached this process: the hub is a router, and a Zenoh router stamps
-    # every sample it receives (HLC, NTP64), before any Python runs. Zenoh calls subscriber
-    # callbacks on more than one thread here (2 seen), so the order in which callbacks append
-    # is not the order of arrival: on a loaded machine a frame's callback, which copies 900 KB,
-    # appended after the callback of a line that arrived 20-40 ms later.
+    # every sample it receives (HLC, NTP64), before any Python runs. zenoh-python runs each
+    # subscriber's callbacks on a thread of its own, so across the two topics the order in
+    # which callbacks append is not the order of arrival: on a loaded machine a frame's
+    # callback, which copies 900 KB, appended after that of a line that arrived 20-70 ms later.
     got: list[tuple[float, str, bytes]] = []
     lock = threading.Lock()
 

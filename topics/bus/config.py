@@ -33,10 +33,11 @@ ENV_BUS = "DEX_BUS"
 ENV_ZENOH_RUNTIME = "ZENOH_RUNTIME"
 #: All five runtimes (app, acc, tx, rx, net) handed to one worker thread. Measured on 2 cores,
 #: six idle peers each linked to the others: 5.8 -> 4.1 ms CPU/s per idle process (lease 1 s),
-#: 3.6 -> 2.8 ms/s (lease 2 s); wake-ups a second about halved. Subscriber callbacks still
-#: run on one reader thread per link (measured: samples from two publisher processes came on
-#: two threads, neither the worker), so callbacks of different links run concurrently (ours
-#: take a lock: topics/bus/subscriber.py) and a callback that blocked would stall its link.
+#: 3.6 -> 2.8 ms/s (lease 2 s); wake-ups a second about halved. Python callbacks do not run
+#: on that worker: zenoh-python gives each subscriber a thread of its own (measured: two
+#: subscribers, two callback threads, whether their samples came from one process or two), so
+#: callbacks of different subscribers run concurrently (ours take a lock:
+#: topics/bus/subscriber.py) and one subscriber's samples stay in order.
 ONE_WORKER = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
               "rx: (handover: app), net: (handover: app))")
 
