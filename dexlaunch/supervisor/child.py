@@ -17,7 +17,7 @@ import sys
 from dexlaunch.manifest.model import ModuleSpec
 from dexlaunch.supervisor.forked import ForkedProcess, Zygote, death_signal_preexec
 from topics.bus import ENV_BUS, BusConfig
-from topics.bus.config import ENV_ZENOH_RUNTIME, ONE_WORKER
+from topics.bus.config import default_runtime
 
 
 def module_argv(spec: ModuleSpec, restarts: int, params: dict[str, object] | None = None,
@@ -38,11 +38,10 @@ def module_env(spec: ModuleSpec, bus: BusConfig) -> dict[str, str]:
     env.update(spec.env)
     env[ENV_BUS] = bus.to_json()
     env.setdefault("PYTHONUNBUFFERED", "1")
-    # One tokio worker (topics/bus/config.py) unless the module's env or ours sets another;
-    # empty is a panic in Zenoh, not its default. Measured here: a module's Zenoh CPU until
-    # all 12 of bench/launch.py were live about halved (18 to 9 ms), idle CPU about -40 %.
-    if not env.get(ENV_ZENOH_RUNTIME):
-        env[ENV_ZENOH_RUNTIME] = ONE_WORKER
+    # One tokio worker (topics/bus/config.py) unless the module's env or ours sets another.
+    # Measured here: a module's Zenoh CPU until all 12 of bench/launch.py were live about
+    # halved (18 to 9 ms), idle CPU about -40 %.
+    default_runtime(env)
     return env
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 
 import zenoh
@@ -90,16 +91,18 @@ class BusConfig:
         return c
 
 
-def default_runtime() -> None:
-    """Give this process ONE_WORKER unless ZENOH_RUNTIME is already set.
+def default_runtime(env: MutableMapping[str, str] | None = None) -> None:
+    """Give this process (or the environment `env` of one to start) ONE_WORKER unless
+    ZENOH_RUNTIME is already set.
 
     It only takes effect before the process's first session: zenoh-runtime reads the variable
     when it first builds a runtime (at `zenoh.open`, not at import), so a zygote that imported
     zenoh but opened nothing still forks children that get it. An empty value would make Zenoh
     panic, so it counts as unset. Children started later inherit the value.
     """
-    if not os.environ.get(ENV_ZENOH_RUNTIME):
-        os.environ[ENV_ZENOH_RUNTIME] = ONE_WORKER
+    env = os.environ if env is None else env
+    if not env.get(ENV_ZENOH_RUNTIME):
+        env[ENV_ZENOH_RUNTIME] = ONE_WORKER
 
 
 def open_session(config: BusConfig | None = None) -> zenoh.Session:
