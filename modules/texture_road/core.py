@@ -75,27 +75,16 @@ class TextureRoadParams(TextureParams, TrackParams):
     seed: int = Field(0, description="random seed of the RANSAC draws")
 
 
-def classify(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy: np.ndarray | None,
-             seed_rows: int = 0) -> tuple[np.ndarray, ScaledView]:
-    """(road mask of the working image, its view). The road seed is either ground sample
-    points `seed_xy` (n, 2), or the middle half of the bottom `seed_rows` rows of the image."""
-    mask, view, _ = classify_texture(bgr, cal, p, seed_xy, seed_rows)
-    return mask, view
-
-
-def classify_texture(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams, seed_xy: np.ndarray | None,
-                     seed_rows: int = 0) -> tuple[np.ndarray, ScaledView, np.ndarray]:
-    """`classify`, also returning the texture image (log local variance) it thresholded."""
+def classify_texture(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams,
+                     seed_xy: np.ndarray) -> tuple[np.ndarray, ScaledView, np.ndarray]:
+    """(road mask of the working image, its view, the texture image (log local variance) it
+    thresholded), the road seeded on the pixels of ground sample points `seed_xy` (n, 2)."""
     h0, w0 = bgr.shape[:2]
     small = cv2.resize(bgr, (max(8, w0 // p.downsample), max(8, h0 // p.downsample)), interpolation=cv2.INTER_AREA)
     tex = local_variance(plane(small, p.plane), p.window)
     h, w = tex.shape
     view = ScaledView.of(cal, cal.size, (w, h))
-    if seed_xy is None:
-        seed = np.zeros((h, w), bool)
-        seed[h - max(1, seed_rows):, w // 4: 3 * w // 4] = True
-    else:
-        seed = seed_mask(view, w, h, seed_xy)
+    seed = seed_mask(view, w, h, seed_xy)
     mask, _ = road_mask(tex, seed, p.k_sigma, p.margin, p.clean, p.row_band)
     return mask, view, tex
 
