@@ -171,8 +171,9 @@ class ColorRoadbed:
             img = cv2.GaussianBlur(img, (p.blur | 1, p.blur | 1), 0)
         h, w = img.shape
         view = ScaledView.of(cal, cal.size, (w, h))
-        centre = self.track.centre(ctx, self.road_width(ctx))
-        rows, cx, wpx = self._rows(view, h, centre, self.road_width(ctx))
+        width = self.road_width(ctx)
+        centre = self.track.centre(ctx, width)
+        rows, cx, wpx = self._rows(view, h, centre, width)
         det = Detection()
         if rows.size == 0:
             self.track.update([])
@@ -181,7 +182,7 @@ class ColorRoadbed:
         if p.mode == "target":
             self.target = self._train(vals, view, centre)
             vals = np.abs(vals - self.target)
-        left, right = self._slide(vals[rows], rows, wpx, w, det, view, self.road_width(ctx))
+        left, right = self._slide(vals[rows], rows, wpx, w, det, view, width)
         fit_sides(det, view, left, right, settings=p.ransac,
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT_CURB, LinePosition.RIGHT_CURB), kind=LineKind.ROAD_EDGE,
