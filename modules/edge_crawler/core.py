@@ -119,11 +119,12 @@ def in_range_runs(curves: list[np.ndarray], ok_px: np.ndarray) -> list[tuple[np.
         return []
     pix = np.vstack(curves)
     ok = ok_px[pix[:, 1], pix[:, 0]]
-    same = np.repeat(np.arange(len(curves)), [len(c) for c in curves])
+    lengths = [len(c) for c in curves]
+    same = np.repeat(np.arange(len(curves)), lengths)
     same = same[1:] == same[:-1]  # pixel k + 1 continues pixel k's curve
     starts = np.flatnonzero(ok & ~prepend(False, ok[:-1] & same))
     ends = np.flatnonzero(ok & ~append(ok[1:] & same, False)) + 1
-    owner = np.searchsorted(np.cumsum([len(c) for c in curves]), starts, side="right")
+    owner = np.searchsorted(np.cumsum(lengths), starts, side="right")
     return [(pix[a:b], int(k)) for a, b, k in zip(starts.tolist(), ends.tolist(), owner.tolist(), strict=True)]
 
 
