@@ -27,6 +27,20 @@ class Sampled:
     x: np.ndarray
     valid: np.ndarray
 
+    @property
+    def step(self) -> float:
+        """m between samples (1 when there is a single one)."""
+        return float(self.y[1] - self.y[0]) if len(self.y) > 1 else 1.0
+
+
+def separation(d: np.ndarray, both: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Over the last axis, where `both`: (sample count, mean, peak-to-peak spread) of the
+    separations `d` of two sampled lines."""
+    cnt = both.sum(-1)
+    mean = np.where(both, d, 0.0).sum(-1) / np.maximum(cnt, 1)
+    spread = np.where(both, d, -np.inf).max(-1) - np.where(both, d, np.inf).min(-1)
+    return cnt, mean, spread
+
 
 def sample_fits(coeffs: np.ndarray, start: np.ndarray, far: np.ndarray, step: float, top: float) -> Sampled:
     """x = a*y^2 + b*y + c of each fit every `step` m from the nearest start out to the
@@ -54,7 +68,7 @@ def parallel_pairs(s: Sampled, min_gap: float, max_gap: float, tol: float, min_o
     lo = np.where(s.valid.any(axis=1), np.argmax(s.valid, axis=1), len(s.y))
     hi = len(s.y) - 1 - np.argmax(s.valid[:, ::-1], axis=1)
     start, end = np.maximum(lo[:, None], lo[None, :]), np.minimum(hi[:, None], hi[None, :])
-    step = float(s.y[1] - s.y[0]) if len(s.y) > 1 else 1.0
+    step = s.step
     near_end = np.minimum(end, start + int(round(window / step)))
     mid = np.clip((start + near_end) // 2, 0, len(s.y) - 1)
     d_mid = s.x[rows[None, :], mid] - s.x[rows[:, None], mid]
@@ -63,10 +77,7 @@ def parallel_pairs(s: Sampled, min_gap: float, max_gap: float, tol: float, min_o
         return none
     cols = np.arange(len(s.y))[None, :]
     both = s.valid[i] & s.valid[j] & (cols <= near_end[i, j][:, None])
-    d = s.x[j] - s.x[i]
-    cnt = both.sum(-1)
-    mean = np.where(both, d, 0.0).sum(-1) / np.maximum(cnt, 1)
-    spread = np.where(both, d, -np.inf).max(-1) - np.where(both, d, np.inf).min(-1)
+    _cnt, mean, spread = separation(s.x[j] - s.x[i], both)
     ok = (mean >= min_gap) & (mean <= max_gap) & (spread <= tol)
     i, j, mean, spread = i[ok], j[ok], mean[ok], spread[ok]
     order = np.argsort(spread, kind="stable")

@@ -18,19 +18,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from modules.edge_crawler.pairing import Sampled
+from modules.edge_crawler.pairing import Sampled, separation
 
 
 def parallel_offsets(s: Sampled, cols: np.ndarray, tol: float, min_overlap: float) -> tuple[np.ndarray, np.ndarray]:
     """(n, k) perpendicular offset of every line i from each line j of `cols` (m, signed like
     x: + = to the right), and (n, k) bool: i and j run parallel over enough common road."""
     both = s.valid[:, None, :] & s.valid[None, cols, :]
-    d = s.x[:, None, :] - s.x[None, cols, :]  # d[i, j] = x_i - x_j
-    cnt = both.sum(-1)
-    step = float(s.y[1] - s.y[0]) if len(s.y) > 1 else 1.0
-    mean = np.where(both, d, 0.0).sum(-1) / np.maximum(cnt, 1)
-    spread = np.where(both, d, -np.inf).max(-1) - np.where(both, d, np.inf).min(-1)
-    par = ((cnt - 1) * step >= min_overlap) & (spread <= tol)
+    cnt, mean, spread = separation(s.x[:, None, :] - s.x[None, cols, :], both)  # x_i - x_j
+    par = ((cnt - 1) * s.step >= min_overlap) & (spread <= tol)
     par[cols, np.arange(len(cols))] = False
     # The separation along x is wider than the perpendicular one by 1/cos of j's heading.
     slope = np.gradient(s.x[cols], s.y, axis=1) if len(s.y) > 1 else np.zeros((len(cols), len(s.y)))
