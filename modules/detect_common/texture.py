@@ -16,10 +16,15 @@ import numpy as np
 
 def local_variance(gray: np.ndarray, k: int) -> np.ndarray:
     """log(1 + local variance) of an 8-bit image over k x k windows, float32."""
+    return local_moments(gray, k)[1]
+
+
+def local_moments(gray: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(local mean, `local_variance`) over k x k windows, both float32."""
     f = gray.astype(np.float32)
     mean = cv2.boxFilter(f, -1, (k, k), borderType=cv2.BORDER_REFLECT)
     sq = cv2.boxFilter(f * f, -1, (k, k), borderType=cv2.BORDER_REFLECT)
-    return np.log1p(np.maximum(sq - mean * mean, 0.0))
+    return mean, np.log1p(np.maximum(sq - mean * mean, 0.0))
 
 
 def road_mask(texture: np.ndarray, seed: np.ndarray, k_sigma: float, margin: float, clean: int,

@@ -24,7 +24,7 @@ from modules.detect_common.ground import ScaledView, in_range
 from modules.detect_common.lines import Consistency, RansacSettings, ransac_lines
 from modules.detect_common.result import Detection, Rejected
 from modules.detect_common.seed import patch_points, seed_mask
-from modules.detect_common.texture import local_variance
+from modules.detect_common.texture import local_moments
 from modules.lanegeom import CameraCalibration
 from modules.side_camera.columns import (
     column_tops,
@@ -99,9 +99,8 @@ def gate_values(bgr: np.ndarray, name: str) -> np.ndarray:
 def texture_of(gray: np.ndarray, window: int, kind: str) -> np.ndarray:
     """detect_common.texture's log local variance; 'normalised' subtracts 2 log of the local mean
     (the log of the squared coefficient of variation), which a shadow leaves unchanged."""
-    tex = local_variance(gray, window)
+    mean, tex = local_moments(gray, window)
     if kind == "normalised":
-        mean = cv2.boxFilter(gray.astype(np.float32), -1, (window, window), borderType=cv2.BORDER_REFLECT)
         tex = tex - 2.0 * np.log(mean + 1.0)
     return tex
 
