@@ -15,5 +15,6 @@ class Params(CameraNodeParams):
 class ColorRoadbedNode(CameraDetectorNode):
     Params = Params
 
-    def make_core(self) -> ColorRoadbed:
-        return ColorRoadbed(self.params.detector)
+    @classmethod
+    def make_core(cls, params: Params) -> ColorRoadbed:
+        return ColorRoadbed(params.detector)

@@ -26,11 +26,15 @@ class CameraNodeParams(BaseModel):
 
 
 class CameraDetectorNode(Module):
-    """Subclasses set `Params` (with a `detector` field) and `make_core`."""
+    """Subclasses set `Params` (with a `detector` field) and `make_core`.
+
+    `make_core` is a classmethod of the node's params alone, so that bench/detectors.py builds
+    exactly the core a manifest entry runs."""
 
     Params: ClassVar[type[BaseModel]] = CameraNodeParams
 
-    def make_core(self) -> Any:
+    @classmethod
+    def make_core(cls, params: Any) -> Any:
         raise NotImplementedError
 
     async def setup(self) -> None:
@@ -38,7 +42,7 @@ class CameraDetectorNode(Module):
         if not isinstance(cal, CameraCalibration):
             raise ValueError(f"{self.params.calibration}: is a LIDAR calibration, a camera one is needed")
         self.cal = cal
-        self.core = self.make_core()
+        self.core = self.make_core(self.params)
         self.detector_name = self.params.detector.name
         self.out = self.output(f"dex/detect/{self.detector_name}/lines")
         self.ctx = self.input("dex/tracker/context")

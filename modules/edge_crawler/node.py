@@ -15,5 +15,6 @@ class Params(CameraNodeParams):
 class EdgeCrawlerNode(CameraDetectorNode):
     Params = Params
 
-    def make_core(self) -> EdgeCrawler:
-        return EdgeCrawler(self.params.detector)
+    @classmethod
+    def make_core(cls, params: Params) -> EdgeCrawler:
+        return EdgeCrawler(params.detector)

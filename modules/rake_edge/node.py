@@ -15,5 +15,6 @@ class Params(CameraNodeParams):
 class RakeEdgeNode(CameraDetectorNode):
     Params = Params
 
-    def make_core(self) -> RakeEdge:
-        return RakeEdge(self.params.detector)
+    @classmethod
+    def make_core(cls, params: Params) -> RakeEdge:
+        return RakeEdge(params.detector)

@@ -16,8 +16,9 @@ class Params(CameraNodeParams):
 class SideCameraNode(CameraDetectorNode):
     Params = Params
 
-    def make_core(self) -> SideCamera:
-        p = self.params.detector
-        if "side" not in p.model_fields_set and "right" in self.params.camera:
+    @classmethod
+    def make_core(cls, params: Params) -> SideCamera:
+        p = params.detector
+        if "side" not in p.model_fields_set and "right" in params.camera:
             p = p.model_copy(update={"side": "right"})  # the side follows the camera unless set
         return SideCamera(p)

@@ -15,5 +15,6 @@ class Params(CameraNodeParams):
 class TextureRoadNode(CameraDetectorNode):
     Params = Params
 
-    def make_core(self) -> TextureRoad:
-        return TextureRoad(self.params.detector)
+    @classmethod
+    def make_core(cls, params: Params) -> TextureRoad:
+        return TextureRoad(params.detector)
