@@ -2,7 +2,8 @@
 
 `np.r_[...]` and `np.split` are convenient but cost several microseconds of Python per call
 (index-trick parsing; a `swapaxes` view per piece), and the crawler calls them hundreds of times
-a frame; these do the same with plain slicing and `concatenate`.
+a frame; these do the same with plain slicing and `concatenate`. Likewise `arr[idx]` on a 2-D
+array goes through numpy's general fancy-indexing path, several times slower than `np.take`.
 """
 
 from __future__ import annotations
@@ -33,3 +34,9 @@ def prepend(value: object, arr: np.ndarray) -> np.ndarray:
 def append(arr: np.ndarray, value: object) -> np.ndarray:
     """`np.r_[arr, value]` for a 1-D array and a scalar."""
     return np.concatenate((arr, np.asarray([value], dtype=arr.dtype)))
+
+
+def take_rows(arr: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """`arr[idx]` for an integer index array, by `np.take` (the same rows, a fraction of the
+    time on the (n, 2) point arrays here)."""
+    return np.take(arr, idx, axis=0)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from modules.edge_crawler.arrays import append, offsets, prepend
+from modules.edge_crawler.arrays import append, offsets, prepend, split_rows, take_rows
 from modules.edge_crawler.localfit import poly_fit_t
 
 
@@ -85,20 +85,56 @@ def thin_centreline(pts: np.ndarray, max_width: float) -> np.ndarray | None:
     return np.round(out).astype(pts.dtype)
 
 
-def _chord_and_far(p: np.ndarray, ids: np.ndarray, first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per segment of the concatenated points `p`: the largest chord distance and the local
-    index of its first occurrence (as `np.argmax` on each segment)."""
-    a, b = p[first], p[last]
+def thin_centrelines(loops: list[np.ndarray], max_width: float) -> list[np.ndarray | None]:
+    """`thin_centreline` of every loop at once (a frame has a few dozen closed curves, where a
+    call each cost more than the work): one sort of a single (loop, t, v) key for all of them."""
+    if not loops:
+        return []
+    lens = np.array([len(p) for p in loops])
+    pts = np.concatenate(loops)
+    first = offsets(lens)
+    span = np.maximum.reduceat(pts, first) - np.minimum.reduceat(pts, first)
+    along_y = span[:, 1] >= span[:, 0]  # t is the longer axis of each loop
+    pick = np.repeat(along_y, lens)
+    t = np.where(pick, pts[:, 1], pts[:, 0]).astype(np.int64)
+    v = np.where(pick, pts[:, 0], pts[:, 1]).astype(np.int64)
+    t0, v0 = int(t.min()), int(v.min())
+    nt, nv = int(t.max()) - t0 + 1, int(v.max()) - v0 + 1
+    # Sorting one integer key is several times faster than `np.lexsort` of the three.
+    line = np.repeat(np.arange(len(loops), dtype=np.int64), lens) * nt + (t - t0)
+    key = np.sort(line * nv + (v - v0))
+    line, vs = key // nv, (key % nv + v0).astype(float)
+    # A run of equal (loop, t) starts at its smallest v and ends at its largest.
+    starts = np.flatnonzero(prepend(True, line[1:] != line[:-1]))
+    ends = append(starts[1:] - 1, len(key) - 1)
+    lo, hi = vs[starts], vs[ends]
+    owner, tt = line[starts] // nt, line[starts] % nt + t0
+    loop_runs = offsets(np.bincount(owner, minlength=len(loops)))
+    wide = (np.maximum.reduceat(hi - lo, loop_runs) > max_width).tolist()
+    mid = 0.5 * (lo + hi)
+    col_y = along_y[owner][:, None]
+    out = np.round(np.where(col_y, np.column_stack([mid, tt]), np.column_stack([tt, mid]))).astype(pts.dtype)
+    # Each centre line in its own loop's dtype (the concatenation takes the widest).
+    return [None if w else c if c.dtype == lp.dtype else c.astype(lp.dtype)
+            for w, c, lp in zip(wide, split_rows(out, loop_runs[1:]), loops, strict=True)]
+
+
+def _chord_and_far(p: np.ndarray, first: np.ndarray, lens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment of the concatenated points `p` (segments of `lens` points from `first`): the
+    largest chord distance and the local index of its first occurrence (as `np.argmax` on each)."""
+    last = first + lens - 1
+    a, b = take_rows(p, first), take_rows(p, last)
     d = b - a
     n = np.hypot(d[:, 0], d[:, 1])
     short = n < 1.0
-    ai, di, ni = a[ids], d[ids], np.where(short, 1.0, n)[ids]
+    # Per point values of its segment by `np.repeat` (segments are consecutive).
+    ai, di, ni = np.repeat(a, lens, axis=0), np.repeat(d, lens, axis=0), np.repeat(np.where(short, 1.0, n), lens)
     rel = p - ai
-    dist = np.where(short[ids], np.hypot(rel[:, 0], rel[:, 1]),
+    dist = np.where(np.repeat(short, lens), np.hypot(rel[:, 0], rel[:, 1]),
                     np.abs(di[:, 0] * rel[:, 1] - di[:, 1] * rel[:, 0]) / ni)
     far = np.maximum.reduceat(dist, first)
     pos = np.arange(len(dist))
-    top = np.minimum.reduceat(np.where(dist == far[ids], pos, len(dist)), first)
+    top = np.minimum.reduceat(np.where(dist == np.repeat(far, lens), pos, len(dist)), first)
     return far, top - first
 
 
@@ -106,27 +142,28 @@ def _gather(points: np.ndarray, a: np.ndarray, n: np.ndarray) -> tuple[np.ndarra
     """Segments [a, a + n) of `points` concatenated: (points, segment id per point, offsets)."""
     first = offsets(n)
     ids = np.repeat(np.arange(len(a)), n)
-    return points[a[ids] + (np.arange(int(n.sum())) - first[ids])], ids, first
+    return take_rows(points, np.repeat(a - first, n) + np.arange(len(ids))), ids, first
 
 
 def _fit_mse_many(p: np.ndarray, ids: np.ndarray, first: np.ndarray, lens: np.ndarray) -> np.ndarray:
     """`fit_mse` of every segment at once (moments by `np.bincount`)."""
     m = len(first)
-    lo_x, hi_x = np.minimum.reduceat(p[:, 0], first), np.maximum.reduceat(p[:, 0], first)
-    lo_y, hi_y = np.minimum.reduceat(p[:, 1], first), np.maximum.reduceat(p[:, 1], first)
-    along_y = (hi_y - lo_y) >= (hi_x - lo_x)
-    t = np.where(along_y[ids], p[:, 1], p[:, 0])
-    v = np.where(along_y[ids], p[:, 0], p[:, 1])
-    half = 0.5 * np.maximum(hi_y - lo_y, hi_x - lo_x)
+    lo, hi = np.minimum.reduceat(p, first), np.maximum.reduceat(p, first)
+    span = hi - lo
+    along_y = span[:, 1] >= span[:, 0]
+    pick = np.repeat(along_y, lens)
+    t = np.where(pick, p[:, 1], p[:, 0])
+    v = np.where(pick, p[:, 0], p[:, 1])
+    half = 0.5 * np.maximum(span[:, 1], span[:, 0])
     flat = half < 1.0
-    t = (t - (np.bincount(ids, t, m) / lens)[ids]) / np.where(flat, 1.0, half)[ids]
-    tp = [np.ones_like(t), t, t * t, t * t * t, (t * t) ** 2]
-    s = [np.bincount(ids, tp[k], m) for k in range(5)]
-    r = [np.bincount(ids, v * tp[k], m) for k in range(3)]
+    t = (t - np.repeat(np.bincount(ids, t, m) / lens, lens)) / np.repeat(np.where(flat, 1.0, half), lens)
+    t2 = t * t
+    # The sum of t^0 is the segment length.
+    s = [lens.astype(float), *(np.bincount(ids, w, m) for w in (t, t2, t2 * t, t2 * t2))]
+    r = [np.bincount(ids, w, m) for w in (v, v * t, v * t2)]
     vv = np.bincount(ids, v * v, m)
-    mat = np.stack([np.stack([s[4], s[3], s[2]], -1), np.stack([s[3], s[2], s[1]], -1),
-                    np.stack([s[2], s[1], s[0]], -1)], 1)
-    rhs = np.stack([r[2], r[1], r[0]], -1)
+    mat = np.array([s[4], s[3], s[2], s[3], s[2], s[1], s[2], s[1], s[0]]).T.reshape(m, 3, 3)
+    rhs = np.stack([r[2], r[1], r[0]], -1)  # C order: the row sums below add in its order
     ok = np.abs(np.linalg.det(mat)) >= 1e-9
     sol = np.zeros((m, 3))
     if ok.any():
@@ -134,7 +171,7 @@ def _fit_mse_many(p: np.ndarray, ids: np.ndarray, first: np.ndarray, lens: np.nd
     mse = np.maximum(vv - (sol * rhs).sum(1), 0.0) / lens
     var = np.maximum(vv / lens - (r[0] / lens) ** 2, 0.0)
     mse = np.where(ok, mse, var)
-    ptp_v = np.maximum.reduceat(v, first) - np.minimum.reduceat(v, first)
+    ptp_v = np.where(along_y, span[:, 0], span[:, 1])  # v's span is the shorter axis'
     return np.where(flat, np.where(ptp_v < 1, 0.0, np.inf), mse)
 
 
@@ -160,12 +197,12 @@ def break_up_many(runs: list[np.ndarray], mse_cutoff: float, chord_cutoff: float
         if not a.size:
             break
         p, ids, first = _gather(points, a, n)
-        far, k = _chord_and_far(p, ids, first, first + n - 1)
+        far, k = _chord_and_far(p, first, n)
         accept = (far <= chord_cutoff) | (depth >= max_depth)
-        rest = np.flatnonzero(~accept)
-        if rest.size:
-            pr, idr, fr = _gather(points, a[rest], n[rest])
-            accept[rest] = _fit_mse_many(pr, idr, fr, n[rest]) <= mse_cutoff
+        if not accept.all():
+            # Every segment's mse, not just the undecided ones': each segment's value is its
+            # own, and one gather of the points less is cheaper than the extra arithmetic.
+            accept |= _fit_mse_many(p, ids, first, n) <= mse_cutoff
         kept.append((a[accept], b[accept]))
         split = ~accept
         k, nn, ar, br = k[split], n[split], a[split], b[split]
@@ -177,9 +214,10 @@ def break_up_many(runs: list[np.ndarray], mse_cutoff: float, chord_cutoff: float
         sa = np.concatenate([x for x, _ in pairs]) if pairs else np.zeros(0, int)
         sb = np.concatenate([y for _, y in pairs]) if pairs else np.zeros(0, int)
         order = np.argsort(sa, kind="stable")
-        run = np.searchsorted(offs, sa[order], side="right") - 1
-        return [(int(r), runs[r][int(x - offs[r]): int(y - offs[r]) + 1])
-                for r, x, y in zip(run, sa[order], sb[order], strict=True)]
+        sa, sb = sa[order], sb[order]
+        run = np.searchsorted(offs, sa, side="right") - 1
+        lo, hi = sa - offs[run], sb - offs[run] + 1
+        return [(r, runs[r][x:y]) for r, x, y in zip(run.tolist(), lo.tolist(), hi.tolist(), strict=True)]
 
     out: list[list[np.ndarray]] = [[] for _ in runs]
     for r, seg in pieces(kept):

@@ -18,8 +18,8 @@ from modules.detect_common.context import is_straight, predicted_fits
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import GroundTable, TableCache, in_range
 from modules.detect_common.result import Detection, Rejected
-from modules.edge_crawler.arrays import append, prepend, split_rows
-from modules.edge_crawler.breakup import break_up_many, thin_centreline
+from modules.edge_crawler.arrays import append, offsets, prepend, split_rows, take_rows
+from modules.edge_crawler.breakup import break_up_many, thin_centrelines
 from modules.edge_crawler.curves import Curve, extract_curves, gradients
 from modules.edge_crawler.localfit import batch_fit_x_of_y
 from modules.edge_crawler.pairing import (
@@ -93,12 +93,14 @@ class EdgeCrawlerParams(BaseModel):
 
 @dataclass(slots=True)
 class Candidate:
-    """A fit that passed 7.2.3, with its ground points, its pixels and their colour plane."""
+    """A fit that passed 7.2.3, with its ground points, its pixels, their colour plane and the
+    farthest of its points (m ahead)."""
 
     fit: Fit
     xy: np.ndarray
     seg: np.ndarray
     plane: str
+    far: float
 
 
 def _refit(f: Fit, c: float | None = None, strength: float | None = None) -> Fit:
@@ -110,6 +112,13 @@ def _refit(f: Fit, c: float | None = None, strength: float | None = None) -> Fit
 def _split(arr: np.ndarray, lengths: list[int]) -> list[np.ndarray]:
     """`arr` cut into consecutive pieces of `lengths` rows."""
     return split_rows(arr, np.cumsum(lengths)[:-1]) if lengths else []
+
+
+def ground_xy(table: GroundTable, pix: np.ndarray) -> np.ndarray:
+    """`table.lookup(pix)`: ground x, y of (n, 2) integer working pixels, by `np.take` on the
+    flattened table (several times faster than indexing the (h, w, 2) table by row and column)."""
+    h, w = table.shape
+    return take_rows(table.xy.reshape(h * w, 2), pix[:, 1].astype(np.intp) * w + pix[:, 0])
 
 
 def in_range_runs(curves: list[np.ndarray], ok_px: np.ndarray) -> list[tuple[np.ndarray, int]]:
@@ -178,17 +187,7 @@ class EdgeCrawler:
         det.curves = _split(view.to_full(np.vstack([cv.pixels for cv in curves])) if curves else np.zeros((0, 2)),
                             [len(cv.pixels) for cv in curves])
         ok_px = self._in_range_mask(table)
-        kept_curves: list[tuple[np.ndarray, Curve]] = []
-        for cv, full in zip(curves, det.curves, strict=True):
-            # 7.2.1: closed curves are kept whatever their length or strength (curbs).
-            if not cv.closed and (len(cv.pixels) < p.min_length_px or cv.strength < p.min_strength):
-                det.rejected.append(Rejected("simple", full))
-                continue
-            pix = cv.pixels
-            if cv.closed and p.thin_closed_px > 0:
-                centre = thin_centreline(pix, p.thin_closed_px)
-                pix = pix if centre is None else centre
-            kept_curves.append((pix, cv))
+        kept_curves = self._simple_filter(curves, det)
         # Only the stretches on the ground in range can ever be fitted (7.2.3), so the costly
         # breakup sees just those (sky, far hills and trees drop out here).
         for run, k in in_range_runs([px for px, _ in kept_curves], ok_px):
@@ -224,6 +223,25 @@ class EdgeCrawler:
             det.rejected += [Rejected(why, f, fit) for (why, _, fit), f in zip(later, full, strict=True)]
         return det
 
+    def _simple_filter(self, curves: list[Curve], det: Detection) -> list[tuple[np.ndarray, Curve]]:
+        """7.2.1 (rejections go to `det`), thin closed curves taken as their centre lines:
+        (pixels, curve) of each kept curve, in curve order."""
+        p = self.p
+        kept: list[tuple[np.ndarray, Curve]] = []
+        for cv, full in zip(curves, det.curves, strict=True):
+            # Closed curves are kept whatever their length or strength (curbs).
+            if not cv.closed and (len(cv.pixels) < p.min_length_px or cv.strength < p.min_strength):
+                det.rejected.append(Rejected("simple", full))
+                continue
+            kept.append((cv.pixels, cv))
+        if p.thin_closed_px > 0:
+            loops = [k for k, (_, cv) in enumerate(kept) if cv.closed]
+            centres = thin_centrelines([kept[k][0] for k in loops], p.thin_closed_px)
+            for k, centre in zip(loops, centres, strict=True):
+                if centre is not None:
+                    kept[k] = (centre, kept[k][1])
+        return kept
+
     def _in_range_mask(self, table: GroundTable) -> np.ndarray:
         """(h, w) bool: working pixels whose ground lies in near..far and within half_width."""
         if self._mask_for is not table:
@@ -240,27 +258,31 @@ class EdgeCrawler:
         p = self.p
         if not segments:
             return []
-        xys = _split(table.lookup(np.vstack([seg for seg, _ in segments])), [len(seg) for seg, _ in segments])
-        first = np.array([xy[0] for xy in xys])
-        last = np.array([xy[-1] for xy in xys])
+        lens = [len(seg) for seg, _ in segments]
+        xy_all = ground_xy(table, np.vstack([seg for seg, _ in segments]))
+        xys = _split(xy_all, lens)
+        heads = offsets(lens)
+        first, last = take_rows(xy_all, heads), take_rows(xy_all, heads + np.array(lens) - 1)
         length = np.hypot(*(last - first).T)
         orders = np.where(straight | (length < p.short_length), 1, 2)
         coeffs, mse, ok = batch_fit_x_of_y(xys, orders)
+        # Per-segment values as Python floats up front: numpy scalars cost more per use.
+        y = xy_all[:, 1]
+        starts, fars = np.minimum.reduceat(y, heads).tolist(), np.maximum.reduceat(y, heads).tolist()
+        ends = [max(f, e) for f, e in zip(first[:, 1].tolist(), last[:, 1].tolist(), strict=True)]
+        rows = zip(segments, xys, lens, coeffs.tolist(), mse.tolist(), ok.tolist(), starts, fars, ends, strict=True)
         out: list[Candidate] = []
-        for k, ((seg, cv), xy) in enumerate(zip(segments, xys, strict=True)):
-            if len(xy) < 3 or not ok[k]:  # across the road: no spread in y
+        for (seg, cv), xy, n, co, err, good, start, far, end in rows:
+            if n < 3 or not good:  # across the road: no spread in y
                 later.append(("range", seg, None))
                 continue
-            y = xy[:, 1]
-            start, far = float(y.min()), float(y.max())
             # 7.3: the valid length is the distance to the farther endpoint (the farthest point
             # of a closed curve, whose endpoints coincide).
-            valid = far if cv.closed else max(float(first[k, 1]), float(last[k, 1]))
-            fit = self._make_fit(coeffs[k], cv.strength, start, far, valid)
-            if mse[k] > p.fit_mse:
+            fit = self._make_fit(co, cv.strength, start, far, far if cv.closed else end)
+            if err > p.fit_mse:
                 later.append(("fit_mse", seg, fit))
                 continue
-            out.append(Candidate(fit, xy, seg, cv.plane))
+            out.append(Candidate(fit, xy, seg, cv.plane, far))
         return out
 
     def _confidence(self, strength: float, start: float, far: float) -> float:
@@ -270,8 +292,8 @@ class EdgeCrawler:
                 - p.w_near * min(1.0, max(0.0, start - p.near_free) / p.near_norm))
         return max(0.0, min(1.0, float(conf)))
 
-    def _make_fit(self, coeffs: np.ndarray, strength: float, start: float, far: float, valid: float) -> Fit:
-        a, b, c = (float(v) for v in coeffs)
+    def _make_fit(self, coeffs: list[float], strength: float, start: float, far: float, valid: float) -> Fit:
+        a, b, c = coeffs
         return Fit(a=a, b=b, c=c, valid_length=valid, start=start, strength=self._confidence(strength, start, far),
                    sources=self._sources, kind=LineKind.EDGE)
 
@@ -298,7 +320,7 @@ class EdgeCrawler:
             return cands
         sub = [cands[k] for k in idx]
         s = sample_fits(stack_coeffs([c.fit for c in sub]), np.array([c.fit.start for c in sub]),
-                        np.array([c.xy[:, 1].max() for c in sub]), 0.5, p.far)
+                        np.array([c.far for c in sub]), 0.5, p.far)
         i, j, gap, _ = parallel_pairs(s, p.pair_min_width, p.pair_width, p.pair_tolerance, p.pair_overlap,
                                       p.pair_window)
         up = rise[idx]
@@ -310,7 +332,7 @@ class EdgeCrawler:
         for k, c, d in zip(idx, sub, shift.tolist(), strict=True):
             if d != 0.0:
                 f = c.fit
-                out[k] = Candidate(_refit(f, c=f.c + d), c.xy + [d, 0.0], c.seg, c.plane)
+                out[k] = Candidate(_refit(f, c=f.c + d), c.xy + [d, 0.0], c.seg, c.plane, c.far)
         return out
 
     def _context_confidence(self, fits: list[Fit], ctx: RoadContext) -> list[Fit]:
@@ -344,6 +366,5 @@ class EdgeCrawler:
         keep = np.ones(len(fits), bool)
         for i in range(len(fits)):
             if keep[i]:
-                later = np.arange(len(fits)) > i
-                keep &= ~(close[:, i] & later)
+                keep[i + 1:] &= ~close[i + 1:, i]  # the later, less confident ones near i
         return [f for f, k in zip(fits, keep, strict=True) if k]

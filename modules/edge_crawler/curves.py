@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from modules.edge_crawler.arrays import split_rows
+from modules.edge_crawler.arrays import split_rows, take_rows
 
 SOBEL_L1_MAX = 2040.0  # |gx| + |gy| of a 3x3 Sobel on 8-bit input
 
@@ -44,12 +44,12 @@ def extract_curves(img: np.ndarray, plane: str, canny_low: float, canny_high: fl
     if hierarchy is None:
         return []
     hier = hierarchy[0]
-    outer = [k for k in range(len(contours)) if hier[k, 3] == -1]  # holes: inside of a closed curve
-    if not outer:
+    outer = np.flatnonzero(hier[:, 3] == -1)  # holes: inside of a closed curve
+    if not outer.size:
         return []
     h, w = img.shape
-    pts_list = [contours[k][:, 0, :] for k in outer]
-    closed = np.array([hier[k, 2] != -1 for k in outer])
+    pts_list = [contours[k][:, 0, :] for k in outer.tolist()]
+    closed = hier[outer, 2] != -1
     lens = np.array([len(c) for c in pts_list])
     ids = np.repeat(np.arange(len(outer)), lens)
     pts = np.concatenate(pts_list)
@@ -61,9 +61,10 @@ def extract_curves(img: np.ndarray, plane: str, canny_low: float, canny_high: fl
         keep[openpx] = False
         _, first = np.unique(key[openpx], return_index=True)
         keep[openpx[first]] = True
-    pts, ids = pts[keep], ids[keep]
+    sel = np.flatnonzero(keep)
+    pts, ids = take_rows(pts, sel), ids[sel]  # (a boolean mask on the (n, 2) rows is slower)
     counts = np.bincount(ids, minlength=len(outer))
     strength = np.bincount(ids, mag[pts[:, 1], pts[:, 0]], len(outer)) / counts / min(strength_norm, SOBEL_L1_MAX)
     cuts = np.cumsum(counts)[:-1]
-    return [Curve(pixels=c, strength=min(1.0, float(st)), closed=bool(cl), plane=plane)
-            for c, st, cl in zip(split_rows(pts, cuts), strength, closed, strict=True)]
+    return [Curve(c, min(1.0, st), cl, plane)
+            for c, st, cl in zip(split_rows(pts, cuts), strength.tolist(), closed.tolist(), strict=True)]

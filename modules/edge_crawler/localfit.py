@@ -79,22 +79,24 @@ def batch_fit_x_of_y(xy_list: list[np.ndarray], orders: np.ndarray) -> tuple[np.
     ymin, ymax = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
     mid, half = 0.5 * (ymax + ymin), 0.5 * (ymax - ymin)
     ok = half >= 0.05
-    t = (y - mid[ids]) / np.where(ok, half, 1.0)[ids]
-    tp = [np.ones_like(t), t, t * t, t * t * t, t * t * t * t]
-    s = [np.bincount(ids, tp[k], n) for k in range(5)]
-    r = [np.bincount(ids, x * tp[k], n) for k in range(3)]
+    # Per-set values spread to their points by `np.repeat` (sets are consecutive; cheaper than
+    # indexing by `ids`), and every stack built once: numpy's per-call cost is what counts here.
+    t = (y - np.repeat(mid, lens)) / np.repeat(np.where(ok, half, 1.0), lens)
+    t2 = t * t
+    t3 = t2 * t
+    s = [lens.astype(float), *(np.bincount(ids, w, n) for w in (t, t2, t3, t3 * t))]  # sum of t^0: the count
+    r = [np.bincount(ids, w, n) for w in (x, x * t, x * t2)]
     vv = np.bincount(ids, x * x, n)
     sol = np.zeros((n, 3))  # coefficients in t: t^2, t, 1
     two = orders == 2
-    m3 = np.stack([np.stack([s[4], s[3], s[2]], -1), np.stack([s[3], s[2], s[1]], -1),
-                   np.stack([s[2], s[1], s[0]], -1)], 1)
-    m2 = np.stack([np.stack([s[2], s[1]], -1), np.stack([s[1], s[0]], -1)], 1)
+    m3 = np.array([s[4], s[3], s[2], s[3], s[2], s[1], s[2], s[1], s[0]]).T.reshape(n, 3, 3)
+    m2 = np.array([s[2], s[1], s[1], s[0]]).T.reshape(n, 2, 2)
     ok &= np.where(two, np.abs(np.linalg.det(m3)) > 1e-9, np.abs(np.linalg.det(m2)) > 1e-9)
     i3, i2 = np.flatnonzero(ok & two), np.flatnonzero(ok & ~two)
     if i3.size:
-        sol[i3] = np.linalg.solve(m3[i3], np.stack([r[2], r[1], r[0]], -1)[i3][..., None])[..., 0]
+        sol[i3] = np.linalg.solve(m3[i3], np.array([r[2], r[1], r[0]]).T[i3][..., None])[..., 0]
     if i2.size:
-        sol[i2, 1:] = np.linalg.solve(m2[i2], np.stack([r[1], r[0]], -1)[i2][..., None])[..., 0]
+        sol[i2, 1:] = np.linalg.solve(m2[i2], np.array([r[1], r[0]]).T[i2][..., None])[..., 0]
     sse = np.maximum(vv - (sol[:, 0] * r[2] + sol[:, 1] * r[1] + sol[:, 2] * r[0]), 0.0)
     h = np.where(ok, half, 1.0)
     a = sol[:, 0] / h**2

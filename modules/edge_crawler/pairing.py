@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from modules.edge_crawler.arrays import prepend
+from modules.edge_crawler.arrays import prepend, take_rows
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,7 +118,8 @@ def rising(segments: list[np.ndarray], plane: list[int], xdir: np.ndarray,
     pix = np.vstack(segments)
     ids = np.repeat(np.arange(len(lens)), lens)
     of = np.repeat(plane, lens)
-    u = xdir[pix[:, 1], pix[:, 0]]
+    h, w = xdir.shape[:2]
+    u = take_rows(xdir.reshape(h * w, 2), pix[:, 1].astype(np.intp) * w + pix[:, 0])  # xdir[i, j], faster
     along = np.zeros(len(pix))
     for k, (gx, gy) in enumerate(grads):
         m = of == k

@@ -8,7 +8,13 @@ import numpy as np
 from modules.detect_common.evaluate import found_lines, lateral_errors
 from modules.detect_common.synthetic import GroundGrid, Paint, dexter_camera, render, two_lane_road
 from modules.edge_crawler import EdgeCrawler, EdgeCrawlerParams
-from modules.edge_crawler.breakup import break_up, chord_distance, fit_mse, thin_centreline
+from modules.edge_crawler.breakup import (
+    break_up,
+    chord_distance,
+    fit_mse,
+    thin_centreline,
+    thin_centrelines,
+)
 from modules.edge_crawler.curves import extract_curves
 from modules.lanegeom import Fit, to_line_fit
 from topics.messages.lines import RoadContext
@@ -56,6 +62,21 @@ def test_thin_closed_outline_becomes_its_centre_line() -> None:
     centre = thin_centreline(outline, 4.0)
     assert centre is not None and np.all(centre[:, 0] == 11) and len(centre) == 20
     assert thin_centreline(outline * 5, 4.0) is None  # a wide loop stays a loop
+
+
+def test_batched_centre_lines_are_the_single_ones() -> None:
+    img = render(two_lane_road(), GRID, 3)
+    ec = EdgeCrawler()
+    loops = [c.pixels for name, im in ec.preprocess(img).items() for c in extract_curves(im, name, 40, 100, 400)
+             if c.closed]
+    outline = np.array([[10, j] for j in range(20, 40)] + [[12, j] for j in range(39, 19, -1)])
+    loops += [outline, outline * 5, outline[:, ::-1], np.array([[3, 4]])]
+    got = thin_centrelines(loops, 4.0)
+    assert len(got) == len(loops) and any(g is not None for g in got) and any(g is None for g in got)
+    for loop, centre in zip(loops, got, strict=True):
+        want = thin_centreline(loop, 4.0)
+        assert (centre is None) == (want is None)
+        assert centre is None or (centre.dtype == want.dtype and np.array_equal(centre, want))
 
 
 def test_finds_painted_lines_with_valid_length_and_confidence() -> None:
