@@ -7,7 +7,7 @@ under 40 ms.
 
 `cycle` is the rig DEXTER's manifest runs: every camera detector of `manifests/dexter.yaml`
 whose camera is one of the five lane cameras, built by its node class from its manifest params
-(today: Edge Crawler on front_left; Rake Edge, Color Roadbed and Texture on front_center; Rake
+(today: Edge Crawler on front_center; Rake Edge, Color Roadbed and Texture on front_left; Rake
 Edge on front_right, the IPD's; Side Camera on each side camera; the IR camera's Color Roadbed
 is a sixth camera and is left out). `cycle_ec_all_front` is a heavier assignment an earlier
 version timed: the Edge Crawler on all three front cameras, Rake Edge, Color Roadbed and Texture

@@ -7,10 +7,14 @@
 # - macmini1: Lane Observer (shared with planning in 2007). CHOICE: the Road Tracker runs here
 #   too, beside its only consumer, so the fused output never crosses the network; the vehicle
 #   bridge (UDP link to the Vehicle Controller) runs here because the Lane Observer feeds it.
-#   CHOICE: the Edge Crawler runs here on the front_left camera (the thesis places it on no
-#   computer in Figure 4; each front camera was wired to one computer to spread the load).
-# - macmini2: Rake Edge Detector and Color Roadbed on the front_center camera. CHOICE: the
-#   Texture Road detector shares that camera and computer (a region method like Color Roadbed).
+#   CHOICE: the Edge Crawler runs here on the front_center camera (6 mm; the thesis places it
+#   on no computer in Figure 4; each front camera was wired to one computer to spread the load).
+# - macmini2: Rake Edge Detector and Color Roadbed (Figure 4). CHOICE: on the front_left camera,
+#   the widest lens (4.5 mm): the region methods need the whole road in view ("most of the
+#   methods used on Dexter would benefit from a wider angle lens", 4.2), and that is the camera
+#   they are measured on (tests/detectors/simdrive.py); Rake Edge meets its goal on either.
+#   CHOICE: the Texture Road detector shares that camera and computer (a region method like
+#   Color Roadbed).
 # - ipd: the IPD vision appliance's Rake Edge (Sherlock) on the front_right camera.
 # - pxi1: LIDAR Road, with the downward SICK LMS291-S14 wired to it (shared with obstacles).
 # - pxi2: Side Camera Road Detectors (left, right) and the IR camera, all wired to it; the IR
@@ -36,31 +40,31 @@ modules:
   - name: vehicle_bridge
     entry: hal.vehicle.bridge:VehicleBridge
     computer: macmini1
-  - name: camera_front_left
+  - name: camera_front_center
     entry: hal.camera.node:CameraNode
     computer: macmini1
-    params: {camera_id: front_left, calibration_id: front_left_4_5mm, spec: "sim:front_left"}
+    params: {camera_id: front_center, calibration_id: front_center_6mm, spec: "sim:front_center"}
   - name: edge_crawler
     entry: modules.edge_crawler.node:EdgeCrawlerNode
     computer: macmini1
-    params: {camera: front_left, calibration: calib/front_left.yaml}
+    params: {camera: front_center, calibration: calib/front_center.yaml}
   # ---- macmini2 ------------------------------------------------------------------------------
-  - name: camera_front_center
+  - name: camera_front_left
     entry: hal.camera.node:CameraNode
     computer: macmini2
-    params: {camera_id: front_center, calibration_id: front_center_6mm, spec: "sim:front_center"}
+    params: {camera_id: front_left, calibration_id: front_left_4_5mm, spec: "sim:front_left"}
   - name: rake_edge
     entry: modules.rake_edge.node:RakeEdgeNode
     computer: macmini2
-    params: {camera: front_center, calibration: calib/front_center.yaml}
+    params: {camera: front_left, calibration: calib/front_left.yaml}
   - name: color_roadbed
     entry: modules.color_roadbed.node:ColorRoadbedNode
     computer: macmini2
-    params: {camera: front_center, calibration: calib/front_center.yaml}
+    params: {camera: front_left, calibration: calib/front_left.yaml}
   - name: texture_road
     entry: modules.texture_road.node:TextureRoadNode
     computer: macmini2
-    params: {camera: front_center, calibration: calib/front_center.yaml}
+    params: {camera: front_left, calibration: calib/front_left.yaml}
   # ---- ipd (vision appliance) ----------------------------------------------------------------
   - name: camera_front_right
     entry: hal.camera.node:CameraNode
@@ -107,6 +111,6 @@ modules:
 
 recorders:
   - {computer: macmini1, name: recorder_macmini1, exclude: ["dex/camera/**"], dir: logs}
-  - {computer: macmini2, name: recorder_macmini2, topics: [dex/camera/front_center/frame], dir: logs}
+  - {computer: macmini2, name: recorder_macmini2, topics: [dex/camera/front_left/frame], dir: logs}
   - {computer: ipd, name: recorder_ipd, topics: [dex/camera/front_right/frame], dir: logs}
   - {computer: pxi2, name: recorder_pxi2, topics: ["dex/camera/side_*/frame", dex/camera/ir/frame], dir: logs}

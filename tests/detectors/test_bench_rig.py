@@ -21,8 +21,8 @@ def test_rig_is_the_manifests_camera_detectors() -> None:
     rig = bench.manifest_rig(REPO / "manifests" / "dexter.yaml")
     placed = {(name, camera) for name, camera, _ in rig}
     assert placed == {
-        ("edge_crawler", "front_left"), ("rake_edge", "front_center"), ("color_roadbed", "front_center"),
-        ("texture_road", "front_center"), ("rake_edge_ipd", "front_right"),
+        ("edge_crawler", "front_center"), ("rake_edge", "front_left"), ("color_roadbed", "front_left"),
+        ("texture_road", "front_left"), ("rake_edge_ipd", "front_right"),
         ("side_camera_left", "side_left"), ("side_camera_right", "side_right"),
     }  # the IR camera's Color Roadbed is not one of the five lane cameras
     cores = {name: detect.__self__ for name, _, detect in rig}
