@@ -27,7 +27,14 @@ from modules.detect_common.sides import fit_sides
 from modules.detect_common.texture import local_variance, road_mask
 from modules.detect_common.track import CentreTrack, TrackParams
 from modules.lanegeom import CameraCalibration
-from modules.texture_road.ends import beyond_contrast, confidence_factor, measure_ends, place_ends
+from modules.texture_road.ends import (
+    beyond_contrast,
+    confidence_factor,
+    measure_ends,
+    outside_contrast,
+    place_ends,
+    weak_boundary_factor,
+)
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 
 
@@ -65,6 +72,10 @@ class TextureRoadParams(TextureParams, TrackParams):
                                  "keeps its full confidence (grass, brush: 1-2)")
     contrast_zero: float = Field(3.5, ge=0, description="contrast at which it keeps none (paint, curbs, barriers: 3-4); "
                                  "at most contrast_full = not used")
+    weak_zero: float = Field(0.3, description="log-texture contrast half a window beyond a side's row ends at or "
+                             "below which it keeps no confidence: hardly rougher than the road (cracks, surface changes)")
+    weak_full: float = Field(0.8, description="contrast from which it keeps its full confidence (grass, brush: 1-3.4); "
+                             "at most weak_zero = not used")
     endpoint_window: int = Field(7, ge=3, description="rows in the running median of endpoint filtering")
     endpoint_jump: float = Field(0.6, gt=0, description="m an endpoint may stray from that median")
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(cutoff_near=0.25, cutoff_far=0.5,
@@ -150,8 +161,10 @@ class TextureRoad:
                   rng=self.rng, consistency=self.consistency, source=p.name,
                   positions=(LinePosition.LEFT, LinePosition.RIGHT), kind=LineKind.ROAD_EDGE,
                   far=p.far * 1.2, half_width=p.half_width, window=p.endpoint_window, max_jump=p.endpoint_jump)
-        # Sides bordering paint, a curb or a barrier rather than rough ground lose confidence.
-        factor = {pos: confidence_factor(beyond_contrast(m), p.contrast_full, p.contrast_zero) for pos, m in sides.items()}
+        # Sides bordering paint, a curb or a barrier rather than rough ground lose confidence, and
+        # so do sides whose outside is hardly rougher than the road (no boundary to speak of).
+        factor = {pos: confidence_factor(beyond_contrast(m), p.contrast_full, p.contrast_zero)
+                  * weak_boundary_factor(outside_contrast(m), p.weak_zero, p.weak_full) for pos, m in sides.items()}
         det.fits = [replace(f, strength=f.strength * factor[f.position]) for f in det.fits]
         self.track.update(det.fits)
         return det

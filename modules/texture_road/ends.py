@@ -17,7 +17,11 @@ line, a curb or a barrier 3-4 (a step of tens of grey levels inside the window).
 thesis says the detector is weak ("a good job finding road edges when curbs and painted lines
 are not present"): its ends lie off the paint by part of a window, on whichever side the mask
 happens to stop. So a side whose ends border something far rougher than ground loses
-confidence.
+confidence. At the other extreme, a side whose ends border ground hardly rougher than the road
+(hal.sim beachwood's cracked, gravelly road against its grass: 0.3-1.2 half a window out,
+against plumbrook's 1.0-3.4) has no texture boundary to speak of: the thesis's other weak case
+("performs poorly when the road surface has large cracks or surface changes"), so it loses
+confidence too.
 """
 
 from __future__ import annotations
@@ -74,6 +78,19 @@ def beyond_contrast(m: SideEnds) -> float:
     """Median over the ends of how much rougher (log texture) the ground a window beyond each
     end is than the road beside it; NaN without ends."""
     return float(np.median(m.beyond - m.road)) if len(m.edges) else float("nan")
+
+
+def outside_contrast(m: SideEnds) -> float:
+    """Median over the ends of how much rougher the ground half a window beyond each end is than
+    the road beside it; NaN without ends."""
+    return float(np.median(m.outside - m.road)) if len(m.edges) else float("nan")
+
+
+def weak_boundary_factor(contrast: float, zero: float, full: float) -> float:
+    """0 up to a contrast of `zero`, rising linearly to 1 at `full` (NaN, or full <= zero: 1)."""
+    if not np.isfinite(contrast) or full <= zero:
+        return 1.0
+    return float(np.clip((contrast - zero) / (full - zero), 0.0, 1.0))
 
 
 def confidence_factor(contrast: float, full: float, zero: float) -> float:

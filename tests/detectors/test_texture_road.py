@@ -1,4 +1,5 @@
-"""Texture Road Detector (6.3): where a row end is placed, and the confidence cue for paint."""
+"""Texture Road Detector (6.3): where a row end is placed, and the confidence cues for paint and for
+a boundary hardly rougher than the road."""
 
 from __future__ import annotations
 
@@ -7,7 +8,14 @@ import numpy as np
 from modules.detect_common.synthetic import GroundGrid, dexter_camera, render, two_lane_road
 from modules.detect_common.texture import local_variance, road_mask
 from modules.texture_road import TextureRoad, TextureRoadParams
-from modules.texture_road.ends import beyond_contrast, confidence_factor, measure_ends, place_ends
+from modules.texture_road.ends import (
+    beyond_contrast,
+    confidence_factor,
+    measure_ends,
+    outside_contrast,
+    place_ends,
+    weak_boundary_factor,
+)
 from topics.messages.lines import LinePosition
 
 CAL = dexter_camera().calibration("front_center")
@@ -55,6 +63,29 @@ def test_confidence_factor() -> None:
     assert confidence_factor(4.0, 1.5, 3.5) == 0.0
     assert confidence_factor(float("nan"), 1.5, 3.5) == 1.0
     assert confidence_factor(9.0, 1.5, 0.0) == 1.0  # off
+
+
+def test_weak_boundary_factor() -> None:
+    assert weak_boundary_factor(0.3, 0.5, 1.0) == 0.0
+    assert abs(weak_boundary_factor(0.75, 0.5, 1.0) - 0.5) < 1e-9
+    assert weak_boundary_factor(2.0, 0.5, 1.0) == 1.0
+    assert weak_boundary_factor(float("nan"), 0.5, 1.0) == 1.0
+    assert weak_boundary_factor(0.0, 0.5, 0.5) == 1.0  # off
+
+
+def test_outside_contrast_of_a_faint_and_a_clear_boundary() -> None:
+    """Ground barely rougher than the road (a cracked road against its verge) keeps little or
+    none of its confidence; grass next to smooth pavement keeps all of it. Ends at the step."""
+    p = TextureRoadParams()
+    factor = {}
+    for rough in (1.0, 2.0, 8.0):  # noise added beyond the step at column 40, on a road of noise 2
+        rng = np.random.default_rng(7)
+        gray = np.clip(100 + rng.normal(0, 2, (60, 80))
+                       + np.where(np.arange(80) >= 40, rng.normal(0, rough, (60, 80)), 0), 0, 255)
+        tex = local_variance(gray.astype(np.uint8), 7)
+        m = measure_ends([(39.5, j, 0, 39) for j in range(10, 50)], tex, +1, 7, 6)
+        factor[rough] = weak_boundary_factor(outside_contrast(m), p.weak_zero, p.weak_full)
+    assert factor[1.0] == 0.0 and 0.0 < factor[2.0] < 0.8 and factor[8.0] == 1.0, factor
 
 
 def test_edges_on_paint_lose_confidence_edges_on_grass_keep_it() -> None:
