@@ -100,6 +100,8 @@ def frame_sets() -> dict[str, Views]:
 
 
 def view_of(camera: str) -> str:
+    """The frames a camera's detectors read: each side camera its own, every front camera the
+    shared front frames."""
     return camera if camera.startswith("side") else "front"
 
 
