@@ -88,16 +88,19 @@ def outside_contrast(m: SideEnds) -> float:
 
 def weak_boundary_factor(contrast: float, zero: float, full: float) -> float:
     """0 up to a contrast of `zero`, rising linearly to 1 at `full` (NaN, or full <= zero: 1)."""
-    if not np.isfinite(contrast) or full <= zero:
-        return 1.0
-    return float(np.clip((contrast - zero) / (full - zero), 0.0, 1.0))
+    return 1.0 if full <= zero else _ramp(contrast, zero, full)
 
 
 def confidence_factor(contrast: float, full: float, zero: float) -> float:
-    """1 up to a contrast of `full`, falling linearly to 0 at `zero` (NaN: 1)."""
-    if not np.isfinite(contrast) or zero <= full:
+    """1 up to a contrast of `full`, falling linearly to 0 at `zero` (NaN, or zero <= full: 1)."""
+    return 1.0 if zero <= full else _ramp(contrast, zero, full)
+
+
+def _ramp(contrast: float, zero: float, full: float) -> float:
+    """0 at `zero`, 1 at `full`, linear between and clamped beyond, either way round; NaN: 1."""
+    if not np.isfinite(contrast):
         return 1.0
-    return float(np.clip((zero - contrast) / (zero - full), 0.0, 1.0))
+    return float(np.clip((contrast - zero) / (full - zero), 0.0, 1.0))
 
 
 def _levels(rows: np.ndarray, edges: np.ndarray, step: int, gap: int, n: int) -> np.ndarray:
