@@ -112,6 +112,17 @@ def split_per_frame(before: list[dict], after: list[dict], frames: int) -> dict[
             "wakeups": {g: round(v / frames, 2) for g, v in sorted(wakes.items())}}
 
 
+def stop_all(procs: list[subprocess.Popen]) -> None:
+    """SIGTERM every process, then wait for each, killing any still alive after 10 s."""
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
 def _cpu(procs: list[psutil.Process]) -> float:
     total = 0.0
     for p in procs:
@@ -187,13 +198,7 @@ def run_publishers(video: Path, cameras: int, seconds: float, warmup: float) -> 
         c_node1, c_plain1, c_idle1, t1 = _cpu(node_ps), _cpu(plain_ps), _cpu(idle_ps), time.monotonic()
         thr_node1, thr_plain1 = [thread_times(p.pid) for p in nodes], [thread_times(p.pid) for p in plain]
     finally:
-        for p in [*nodes, *plain, idle]:
-            p.terminate()
-        for p in [*nodes, *plain, idle]:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_all([*nodes, *plain, idle])
         sub.undeclare()
         bus.close()
     frames = max(1, n1 - n0)

@@ -29,7 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from camera import FPS, make_video, split_per_frame, thread_times  # noqa: E402
+from camera import FPS, make_video, split_per_frame, stop_all, thread_times  # noqa: E402
 
 
 def pump_process(video: str, with_bus: bool) -> None:
@@ -81,13 +81,7 @@ def measure(video: Path, seconds: float, warmup: float) -> dict:
         after = {k: thread_times(p.pid) for k, p in procs.items()}
         window = time.monotonic() - t0
     finally:
-        for p in procs.values():
-            p.terminate()
-        for p in procs.values():
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_all(list(procs.values()))
         sub.undeclare()
         bus.close()
     frames = int(window * FPS)  # all four run on the same absolute 15 Hz schedule
