@@ -75,15 +75,19 @@ def place_ends(m: SideEnds, tex: np.ndarray, refine: int, outset: float) -> np.n
 
 
 def beyond_contrast(m: SideEnds) -> float:
-    """Median over the ends of how much rougher (log texture) the ground a window beyond each
-    end is than the road beside it; NaN without ends."""
-    return float(np.median(m.beyond - m.road)) if len(m.edges) else float("nan")
+    """How much rougher the ground a whole window beyond the ends reads (see `_contrast`)."""
+    return _contrast(m, m.beyond)
 
 
 def outside_contrast(m: SideEnds) -> float:
-    """Median over the ends of how much rougher the ground half a window beyond each end is than
-    the road beside it; NaN without ends."""
-    return float(np.median(m.outside - m.road)) if len(m.edges) else float("nan")
+    """How much rougher the ground half a window beyond the ends reads (see `_contrast`)."""
+    return _contrast(m, m.outside)
+
+
+def _contrast(m: SideEnds, level: np.ndarray) -> float:
+    """Median over the ends of `level` (log texture beyond each end) less the road beside it;
+    NaN without ends."""
+    return float(np.median(level - m.road)) if len(m.edges) else float("nan")
 
 
 def weak_boundary_factor(contrast: float, zero: float, full: float) -> float:
