@@ -56,6 +56,15 @@ def in_range(xy: np.ndarray, near: float, far: float, half_width: float) -> np.n
     return ok & (y >= near) & (y <= far) & (np.abs(x) <= half_width)
 
 
+def take_pixels(grid: np.ndarray, ij: np.ndarray) -> np.ndarray:
+    """`grid[j, i]` of (n, 2) integer working pixels (i column, j row) of an (h, w, k) grid, by
+    `np.take` on the flattened grid: indexing by row and column arrays is numpy's slow path,
+    several times slower on the few thousand pixels of a frame."""
+    h, w = grid.shape[:2]
+    ij = np.asarray(ij).astype(np.intp, copy=False)
+    return np.take(grid.reshape(h * w, -1), ij[:, 1] * w + ij[:, 0], axis=0)
+
+
 class GroundTable:
     """Ground x, y of every pixel of a working image, computed once per calibration and size
     (the per-curve mapping is then an index, not a homography and undistortion per curve)."""
@@ -69,8 +78,7 @@ class GroundTable:
 
     def lookup(self, ij: np.ndarray) -> np.ndarray:
         """(n, 2) integer working pixels -> (n, 2) ground x, y."""
-        ij = np.asarray(ij).astype(np.intp, copy=False)
-        return self.xy[ij[:, 1], ij[:, 0]]
+        return take_pixels(self.xy, ij)
 
 
 class TableCache:

@@ -114,13 +114,6 @@ def _split(arr: np.ndarray, lengths: list[int]) -> list[np.ndarray]:
     return split_rows(arr, np.cumsum(lengths)[:-1]) if lengths else []
 
 
-def ground_xy(table: GroundTable, pix: np.ndarray) -> np.ndarray:
-    """`table.lookup(pix)`: ground x, y of (n, 2) integer working pixels, by `np.take` on the
-    flattened table (several times faster than indexing the (h, w, 2) table by row and column)."""
-    h, w = table.shape
-    return take_rows(table.xy.reshape(h * w, 2), pix[:, 1].astype(np.intp) * w + pix[:, 0])
-
-
 def in_range_runs(curves: list[np.ndarray], ok_px: np.ndarray) -> list[tuple[np.ndarray, int]]:
     """The contiguous stretches of each ordered curve whose pixels are all `ok_px`, with the
     curve's index, in curve order (all curves in one pass)."""
@@ -259,7 +252,7 @@ class EdgeCrawler:
         if not segments:
             return []
         lens = [len(seg) for seg, _ in segments]
-        xy_all = ground_xy(table, np.vstack([seg for seg, _ in segments]))
+        xy_all = table.lookup(np.vstack([seg for seg, _ in segments]))
         xys = _split(xy_all, lens)
         heads = offsets(lens)
         first, last = take_rows(xy_all, heads), take_rows(xy_all, heads + np.array(lens) - 1)

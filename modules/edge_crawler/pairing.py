@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from modules.edge_crawler.arrays import prepend, take_rows
+from modules.detect_common.ground import take_pixels
+from modules.edge_crawler.arrays import prepend
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,8 +119,7 @@ def rising(segments: list[np.ndarray], plane: list[int], xdir: np.ndarray,
     pix = np.vstack(segments)
     ids = np.repeat(np.arange(len(lens)), lens)
     of = np.repeat(plane, lens)
-    h, w = xdir.shape[:2]
-    u = take_rows(xdir.reshape(h * w, 2), pix[:, 1].astype(np.intp) * w + pix[:, 0])  # xdir[i, j], faster
+    u = take_pixels(xdir, pix)
     along = np.zeros(len(pix))
     for k, (gx, gy) in enumerate(grads):
         m = of == k
