@@ -92,12 +92,8 @@ def thin_centrelines(loops: list[np.ndarray], max_width: float) -> list[np.ndarr
         return []
     lens = np.array([len(p) for p in loops])
     pts = np.concatenate(loops)
-    first = offsets(lens)
-    span = np.maximum.reduceat(pts, first) - np.minimum.reduceat(pts, first)
-    along_y = span[:, 1] >= span[:, 0]  # t is the longer axis of each loop
-    pick = np.repeat(along_y, lens)
-    t = np.where(pick, pts[:, 1], pts[:, 0]).astype(np.int64)
-    v = np.where(pick, pts[:, 0], pts[:, 1]).astype(np.int64)
+    _span, along_y, t, v = _longer_axis(pts, offsets(lens), lens)
+    t, v = t.astype(np.int64), v.astype(np.int64)
     t0, v0 = int(t.min()), int(v.min())
     nt, nv = int(t.max()) - t0 + 1, int(v.max()) - v0 + 1
     # Sorting one integer key is several times faster than `np.lexsort` of the three.
@@ -117,6 +113,17 @@ def thin_centrelines(loops: list[np.ndarray], max_width: float) -> list[np.ndarr
     # Each centre line in its own loop's dtype (the concatenation takes the widest).
     return [None if w else c if c.dtype == lp.dtype else c.astype(lp.dtype)
             for w, c, lp in zip(wide, split_rows(out, loop_runs[1:]), loops, strict=True)]
+
+
+def _longer_axis(p: np.ndarray, first: np.ndarray, lens: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per segment of the concatenated points `p` (`lens` points from `first`): its (x, y) span,
+    whether it is taller than wide, and per point t (the coordinate along the segment's longer
+    axis) and v (along the other)."""
+    span = np.maximum.reduceat(p, first) - np.minimum.reduceat(p, first)
+    along_y = span[:, 1] >= span[:, 0]
+    pick = np.repeat(along_y, lens)
+    return span, along_y, np.where(pick, p[:, 1], p[:, 0]), np.where(pick, p[:, 0], p[:, 1])
 
 
 def _chord_and_far(p: np.ndarray, first: np.ndarray, lens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -148,12 +155,7 @@ def _gather(points: np.ndarray, a: np.ndarray, n: np.ndarray) -> tuple[np.ndarra
 def _fit_mse_many(p: np.ndarray, ids: np.ndarray, first: np.ndarray, lens: np.ndarray) -> np.ndarray:
     """`fit_mse` of every segment at once (moments by `np.bincount`)."""
     m = len(first)
-    lo, hi = np.minimum.reduceat(p, first), np.maximum.reduceat(p, first)
-    span = hi - lo
-    along_y = span[:, 1] >= span[:, 0]
-    pick = np.repeat(along_y, lens)
-    t = np.where(pick, p[:, 1], p[:, 0])
-    v = np.where(pick, p[:, 0], p[:, 1])
+    span, along_y, t, v = _longer_axis(p, first, lens)
     half = 0.5 * np.maximum(span[:, 1], span[:, 0])
     flat = half < 1.0
     t = (t - np.repeat(np.bincount(ids, t, m) / lens, lens)) / np.repeat(np.where(flat, 1.0, half), lens)
