@@ -116,6 +116,16 @@ def time_per_frame(fn, frames: list[np.ndarray], cal: CameraCalibration) -> floa
     return (time.perf_counter() - t0) / len(frames)
 
 
+def time_rig(rig: list[tuple[str, str, Detect]], views: Views, cycles: int) -> float:
+    """Seconds per cycle of running every detector of `rig` on its camera's frame."""
+    t0 = time.perf_counter()
+    for k in range(cycles):
+        for _name, camera, fn in rig:
+            frames, cal = views[view_of(camera)]
+            fn(frames[k % len(frames)], cal, None)
+    return (time.perf_counter() - t0) / cycles
+
+
 def bench_set(views: Views, rig: list[tuple[str, str, Detect]], rounds: int) -> dict:
     (front, fcal), (side, scal) = views["front"], views["side_left"]
     dets = {
@@ -123,12 +133,14 @@ def bench_set(views: Views, rig: list[tuple[str, str, Detect]], rounds: int) -> 
         "color_roadbed": ColorRoadbed().detect, "texture_road": TextureRoad().detect,
     }
     side_det = SideCamera(SideCameraParams(side="left")).detect
+    # The heavier assignment earlier rounds timed: one core each, the same front frames.
+    ec_all_front = ([("edge_crawler", "front", dets["edge_crawler"])] * 3
+                    + [(n, "front", dets[n]) for n in ("rake_edge", "color_roadbed", "texture_road")]
+                    + [("side_camera", "side_left", side_det)] * 2)
     for fn in [*dets.values(), canny]:  # warm up (ground tables, caches)
         fn(front[0], fcal, None)
     side_det(side[0], scal, None)
-    for _name, camera, fn in rig:
-        frames, cal = views[view_of(camera)]
-        fn(frames[0], cal, None)
+    time_rig(rig, views, 1)
     samples: dict[str, list[float]] = {
         k: [] for k in [*dets, "side_camera", "canny", "cycle", "cycle_ec_all_front"]}
     for _ in range(rounds):
@@ -138,22 +150,8 @@ def bench_set(views: Views, rig: list[tuple[str, str, Detect]], rounds: int) -> 
             samples[name].append(time_per_frame(fn, front, fcal))
         samples["side_camera"].append(time_per_frame(side_det, side, scal))
         samples["canny"].append(time_per_frame(canny, front, fcal))
-        t0 = time.perf_counter()
-        for k in range(len(front)):
-            for _name, camera, fn in rig:
-                frames, cal = views[view_of(camera)]
-                fn(frames[k % len(frames)], cal, None)
-        samples["cycle"].append((time.perf_counter() - t0) / len(front))
-        t0 = time.perf_counter()
-        for k in range(len(front)):
-            img, simg = front[k], side[k % len(side)]
-            for _cam in range(3):
-                dets["edge_crawler"](img, fcal, None)
-            for name in ("rake_edge", "color_roadbed", "texture_road"):
-                dets[name](img, fcal, None)
-            for _cam in range(2):
-                side_det(simg, scal, None)
-        samples["cycle_ec_all_front"].append((time.perf_counter() - t0) / len(front))
+        samples["cycle"].append(time_rig(rig, views, len(front)))
+        samples["cycle_ec_all_front"].append(time_rig(ec_all_front, views, len(front)))
     med = {k: float(np.median(v)) for k, v in samples.items()}
     base = med["canny"]
     out = {k: {"ms": round(v * 1e3, 3), "vs_canny": round(v / base, 2)} for k, v in med.items() if k != "canny"}
