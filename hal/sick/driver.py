@@ -90,6 +90,8 @@ class DriverStats:
     retries: int = 0
     connects: int = 0
     disconnects: int = 0
+    failures: int = 0  # failed connects and dropped streams, each retry counted
+    last_error: str = ""
     config_writes: int = 0
     parser: dict[str, int] = field(default_factory=dict)
 
@@ -245,6 +247,7 @@ class SickDriver:
         self._last_scan_at = time.monotonic()
         self.state = "streaming"
         self.stats.connects += 1
+        self.stats.last_error = ""  # the next failure is news again
         log.info("streaming from %s (%s) at %d Bd", cfg.port, self.device_type, cfg.baud)
 
     def _write_config(self, wanted: LmsConfig) -> None:
@@ -342,7 +345,12 @@ class SickDriver:
     def _drop(self, exc: BaseException) -> None:
         if self.state == "streaming":
             self.stats.disconnects += 1
-        log.warning("LMS on %s: %s", self.config.port, exc)
+        # A missing laser fails every reconnect_s: say so when the reason changes, not each time
+        # (the camera pump does the same); the count is in the stats.
+        self.stats.failures += 1
+        if str(exc) != self.stats.last_error:
+            log.warning("LMS on %s: %s; retrying every %g s", self.config.port, exc, self.config.reconnect_s)
+        self.stats.last_error = str(exc)
         self.close(quiet=True)
         self.state = "disconnected"
 

@@ -202,3 +202,35 @@ def test_power_cycle_mid_stream_is_survived(tmp_path: Path) -> None:
         finally:
             stop.set()
             th.join(10)
+
+
+def test_a_missing_laser_is_reported_once_not_every_retry(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    link = tmp_path / "lms"
+    drv = SickDriver(DriverConfig(port=str(link), baud=500000, reconnect_s=0.02))
+    stop = threading.Event()
+    th = threading.Thread(target=drv.run, args=(stop, lambda ev: None), daemon=True)
+    caplog.set_level("WARNING", logger="hal.sick")
+    th.start()
+    proc = None
+    try:
+        _wait(lambda: drv.stats.failures >= 10, 10, "ten failed connects to a missing port")
+        missing = [r for r in caplog.records if str(link) in r.getMessage()]
+        assert len(missing) == 1, [r.getMessage() for r in missing]
+        assert "retrying every 0.02 s" in missing[0].getMessage()
+        proc = _start_emulator(link)
+        _wait(lambda: drv.connected, 20, "streaming once the laser appears")
+        assert drv.stats.last_error == ""
+        caplog.clear()
+        _end(proc)
+        _wait(lambda: drv.stats.failures >= 1 and not drv.connected and not link.exists(), 10, "the loss")
+        n = drv.stats.failures
+        _wait(lambda: drv.stats.failures >= n + 5, 10, "more failed reconnects")
+        # The loss and the port's absence are news after a connect; the retries are not.
+        lost = [r.getMessage() for r in caplog.records if "LMS on" in r.getMessage()]
+        assert 1 <= len(lost) <= 2, lost
+    finally:
+        stop.set()
+        th.join(10)
+        if proc is not None:
+            _end(proc)
+    assert not th.is_alive()
