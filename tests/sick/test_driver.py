@@ -221,13 +221,15 @@ def test_a_missing_laser_is_reported_once_not_every_retry(tmp_path: Path, caplog
         _wait(lambda: drv.connected, 20, "streaming once the laser appears")
         assert drv.stats.last_error == ""
         caplog.clear()
+        f0 = drv.stats.failures
         _end(proc)
-        _wait(lambda: drv.stats.failures >= 1 and not drv.connected and not link.exists(), 10, "the loss")
+        _wait(lambda: drv.stats.failures > f0 and not drv.connected and not link.exists(), 10, "the loss")
         n = drv.stats.failures
         _wait(lambda: drv.stats.failures >= n + 5, 10, "more failed reconnects")
-        # The loss and the port's absence are news after a connect; the retries are not.
+        # The loss and each new reason after it are news; the retries that repeat one are not.
         lost = [r.getMessage() for r in caplog.records if "LMS on" in r.getMessage()]
-        assert 1 <= len(lost) <= 2, lost
+        assert lost and all(a != b for a, b in zip(lost, lost[1:], strict=False)), lost
+        assert len(lost) < drv.stats.failures - f0, (lost, drv.stats.failures - f0)
     finally:
         stop.set()
         th.join(10)
