@@ -348,9 +348,10 @@ class SickDriver:
         # A missing laser fails every reconnect_s: say so when the reason changes, not each time
         # (the camera pump does the same); the count is in the stats.
         self.stats.failures += 1
-        if str(exc) != self.stats.last_error:
-            log.warning("LMS on %s: %s; retrying every %g s", self.config.port, exc, self.config.reconnect_s)
-        self.stats.last_error = str(exc)
+        reason = str(exc)
+        if reason != self.stats.last_error:
+            log.warning("LMS on %s: %s; retrying every %g s", self.config.port, reason, self.config.reconnect_s)
+        self.stats.last_error = reason
         self.close(quiet=True)
         self.state = "disconnected"
 
