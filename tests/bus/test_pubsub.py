@@ -110,3 +110,36 @@ def test_publisher_knows_when_a_subscriber_is_there(hub, peer) -> None:
     sub = bus.subscriber("dex/route/plan")
     assert pub.wait_matched(5.0)
     sub.close()
+
+
+def test_a_backlog_does_not_starve_the_event_loop(hub, peer) -> None:
+    """Messages queued faster than a handler takes them (a starved CPU, a slow step) are
+    handed out one loop turn at a time, so the module's other tasks - its heartbeat - still
+    run between them (a flooded LIDAR node was killed by its watchdog when they did not)."""
+    bus, ep = hub
+    sub = bus.subscriber("dex/detect/peer/lines")
+    p = peer("publish", "--connect", ep, "--count", "60", "--rate", "2000")
+    p.wait_for("ready")
+    p.wait_for("done")  # the whole burst is queued before the loop runs
+
+    async def drain() -> list[str]:
+        events: list[str] = []
+        done = False
+
+        async def other_task() -> None:
+            while not done:
+                events.append("t")
+                await asyncio.sleep(0)
+
+        ticker = asyncio.ensure_future(other_task())
+        await asyncio.sleep(0)
+        while await sub.next(timeout=0.3) is not None:
+            events.append("m")
+        done = True
+        await ticker
+        return events
+
+    events = asyncio.run(drain())
+    runs = [len(r) for r in "".join(events).split("t") if r]
+    assert sum(runs) >= 10, f"only {sum(runs)} messages arrived"
+    assert max(runs) == 1, f"{max(runs)} messages were handled without the loop running anything else"

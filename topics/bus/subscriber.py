@@ -91,8 +91,16 @@ class Subscriber(Generic[M]):
             self._loop = asyncio.get_running_loop()
         while True:
             with self._lock:
+                queued = self._q.popleft() if self._q else None
+            if queued is not None:
+                # Already here, so nothing above awaited: yield once, or a backlog (a slow
+                # handler, a starved CPU) runs its handler back to back and starves the loop's
+                # other tasks, the 1 Hz heartbeat among them, until the watchdog kills the module.
+                await asyncio.sleep(0)
+                return queued
+            with self._lock:
                 if self._q:
-                    return self._q.popleft()
+                    continue  # came in between the two locks
                 if self._closed:
                     return None
                 fut = self._loop.create_future()
