@@ -1,4 +1,4 @@
-"""`dexlaunch sim run|preview|ground`: the simulated world offline."""
+"""`dexlaunch sim run|preview|ground|calibrations`: the simulated world offline."""
 
 from __future__ import annotations
 
@@ -14,6 +14,9 @@ The simulated world of a scenario (hal.sim; docs/sim.md), without a bus.
            scenario's GPS error; writes the run (MCAP, or JSON of poses) and prints its score.
   preview  render the five cameras (and the LIDAR's hits) at a point of the route to a PNG.
   ground   build (and cache) the scenario's ground raster, optionally write a small picture.
+  calibrations
+           write the simulated cameras' and LIDAR's calibration YAMLs (what the detector nodes
+           of a simulated session read; manifests/calib/sim/ holds plumbrook's).
 """
 
 
@@ -42,6 +45,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("scenario", type=Path)
     g.add_argument("-o", "--output", type=Path, help="a downscaled picture of it")
     g.set_defaults(func=_ground)
+    c = s.add_parser("calibrations", help="write the simulated sensors' calibration files",
+                     description="Write one lanegeom calibration YAML per simulated sensor of the "
+                                 "scenario's rig (CAMERA.yaml, lidar_road.yaml) into DIR.")
+    c.add_argument("scenario", type=Path)
+    c.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
+    c.set_defaults(func=_calibrations)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
@@ -120,4 +129,23 @@ def _ground(args: argparse.Namespace) -> int:
     if args.output:
         scale = min(1.0, 1600 / g.geometry.width)
         cv2.imwrite(str(args.output), cv2.resize(g.bgr, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
+    return 0
+
+
+def _calibrations(args: argparse.Namespace) -> int:
+    from hal.sim.rig import rig_calibrations
+    from hal.sim.scenario import load_scenario
+    from hal.sim.yaml_lines import ScenarioError
+    from modules.lanegeom.calibration_io import save_calibration
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except (ScenarioError, ValueError, KeyError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    args.output.mkdir(parents=True, exist_ok=True)
+    for stem, cal in rig_calibrations(scenario).items():
+        path = args.output / f"{stem}.yaml"
+        save_calibration(cal, path)
+        print(f"{path}: {cal.calibration_id}")
     return 0

@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 from hal.sim.scenario import MountSpec, Scenario
 from modules.lanegeom import (
+    CameraCalibration,
     Intrinsics,
     LidarCalibration,
     Mount,
@@ -71,3 +72,14 @@ def lidar_calibration(scenario: Scenario) -> LidarCalibration:
     if spec.pitch is None and spec.z is not None:
         mount = replace(mount, pitch=pitch_to_meet_ground(mount.z, meet))
     return LidarCalibration("sim_lidar_road", mount)
+
+
+def rig_calibrations(scenario: Scenario) -> dict[str, CameraCalibration | LidarCalibration]:
+    """The calibration of every simulated sensor, by file stem: the five cameras (ids
+    `sim_<camera>`, as the sim camera nodes stamp their frames) and `lidar_road`. The detector
+    nodes read these as YAML files (modules never import hal), written by
+    `dexlaunch sim calibrations`."""
+    out: dict[str, CameraCalibration | LidarCalibration] = {
+        cam_id: pinhole(rig).calibration(f"sim_{cam_id}") for cam_id, rig in cameras(scenario).items()}
+    out["lidar_road"] = lidar_calibration(scenario)
+    return out

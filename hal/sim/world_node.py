@@ -5,18 +5,21 @@ processes only map it), then it follows the true pose (dex/truth/pose, ground tr
 simulator and evaluation read), publishes the true lane around the car on dex/truth/lanes
 (hal.sim.truth_lanes) and, when the scenario's duration has passed or the session
 stops, scores the drive (hal.sim.evaluate) and prints the scorecard; JSON and the Figure 28
-style PNG go to `out_dir`.
+style PNG go to `out_dir`. With `score_detectors`, every detector report on
+dex/detect/*/lines is also scored against the truth at its capture pose (hal.sim.detector_score,
+as the offline drives score them), and the scorecard gets a line per detector.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import time
 from pathlib import Path
 
 from pydantic import BaseModel, Field
 
-from topics.messages import TruePose
+from topics.messages import LineReport, TruePose
 from topics.runtime import Module
 
 
@@ -28,6 +31,8 @@ class SimWorldParams(BaseModel):
     exit_when_scored: bool = Field(
         False, description="exit (code 0) once the scorecard is out; with the manifest's "
                            "`ends_session: true` this ends the whole session")
+    score_detectors: bool = Field(
+        True, description="score each detector's reports (dex/detect/*/lines) against the truth")
 
 
 class SimWorld(Module):
@@ -41,10 +46,11 @@ class SimWorld(Module):
         from hal.sim.world import World
 
         self.world = World(load_scenario(self.params.scenario))
-        await asyncio.to_thread(load_ground, self.world)
+        ground = await asyncio.to_thread(load_ground, self.world)
         from hal.sim.truth_lanes import TrueLaneTracker
 
         self.poses: list[TruePose] = []
+        self._pose_stamps: list[int] = []
         self.scored = False
         self._t0 = time.monotonic()
         self.lanes = TrueLaneTracker(self.world)
@@ -52,14 +58,31 @@ class SimWorld(Module):
         self._last_lanes = 0.0
         self.on("dex/truth/pose", self._on_pose)
         self.every(1.0, self._check)
+        self.detectors = None
+        if self.params.score_detectors:
+            from hal.sim.detector_score import LiveScores
+
+            self.detectors = LiveScores(self.world, ground)
+            self.on("dex/detect/*/lines", self._on_lines)
 
     def _on_pose(self, pose: TruePose) -> None:
         self.poses.append(pose)
+        self._pose_stamps.append(pose.stamp)
         now = time.monotonic()
         if now - self._last_lanes >= 0.1:  # 10 Hz, the registry's rate for dex/truth/lanes
             self._last_lanes = now
             en = self.world.frame.to_en(pose.latitude, pose.longitude).reshape(2)
             self.lanes_out.put(self.lanes.lanes(pose.stamp, float(en[0]), float(en[1]), pose.heading))
+
+    def _on_lines(self, report: LineReport) -> None:
+        """Score a report at the newest true pose up to its capture stamp: the pose a simulated
+        camera rendered the frame from (it stamps the frame when it renders it)."""
+        i = bisect.bisect_right(self._pose_stamps, report.stamp) - 1
+        if i < 0 or self.detectors is None or self.scored:
+            return
+        pose = self.poses[i]
+        en = self.world.frame.to_en(pose.latitude, pose.longitude).reshape(2)
+        self.detectors.add(report, float(en[0]), float(en[1]), pose.heading)
 
     async def _check(self) -> None:
         if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:
@@ -83,9 +106,15 @@ class SimWorld(Module):
         name = self.world.scenario.name
         cv2.imwrite(str(out / f"{name}.eval.png"), plot_score(score, name))
         card = {"scorecard": name, **score.summary(), "plot": str(out / f"{name}.eval.png")}
+        if self.detectors is not None:
+            card["detectors"] = self.detectors.summary()
         (out / f"{name}.eval.json").write_text(json.dumps(card))
         print(json.dumps(card), flush=True)
         print(scorecard_text(card), flush=True)
+        if card.get("detectors"):
+            from hal.sim.detector_score import scores_text
+
+            print("\n".join(scores_text(card["detectors"])), flush=True)
 
     async def teardown(self) -> None:
         if not self.scored:

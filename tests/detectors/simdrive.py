@@ -18,16 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from hal.sim.ground import GroundRaster, paint_lines
+from hal.sim.detector_score import Score, score_window, to_local, true_polylines, truth_for
 from hal.sim.ground_cache import load_ground
 from hal.sim.lidar import LidarSim
 from hal.sim.render import CameraRenderer
 from hal.sim.rig import cameras, lidar_calibration
 from hal.sim.runner import run_lockstep
 from hal.sim.scenario import load_scenario
-from hal.sim.world import World, right_normals, smooth_noise
+from hal.sim.world import World
 from modules.detect_common.catalog import DETECTORS
-from modules.lanegeom import Fit
 from modules.lidar_road.core import LidarRoad, motion_between
 from tests.conftest import REPO
 from topics.messages import LidarScan
@@ -44,135 +43,6 @@ CASES = {
     "side_camera": {"works": ["plumbrook"], "weak": ["quad"]},
     "lidar_road": {"works": ["nqe"], "weak": ["plumbrook"]},
 }
-# They find where the pavement ends (kind road_edge).
-REGION_DETECTORS = ("color_roadbed", "texture_road", "side_camera")
-
-
-def true_polylines(world: World) -> list[np.ndarray]:
-    """Every painted stripe's centre and every lane's two edges, (n, 2) east/north."""
-    lines = [p.points for p in paint_lines(world)]
-    for lane in world.lanes.values():
-        lines += list(lane.edges())
-    return lines
-
-
-def pavement_edges(world: World, ground: GroundRaster) -> list[np.ndarray]:
-    """Each lane's outer edges where the pavement visibly ends, (n, 2) east/north.
-
-    hal.sim draws an overgrown road (plumbrook, beachwood) narrower than its lanes, its edge
-    moved in by a smooth `edge_ragged` profile and wandering with blotchy creeping grass
-    (hal/sim/ground.py `_road`, `_stripe`). The ground's reflectivity raster carries the road
-    mask without the colour grain, so along each edge point's normal (1 m either side) the
-    visible edge is the span's start plus how much of it is road (each sample's share from
-    shoulder to road reflectivity). That edge, not the lane's, is what the region detectors
-    (6.2-6.4) see. Where the span shows no edge (all road at a junction, or a lane the ground
-    raster leaves out), the drawn profile stands in. Inner edges (between lanes) stay the lane
-    edges.
-    """
-    out = []
-    offs = np.arange(-1.0, 1.0, 0.02) + 0.01
-    for lane in world.lanes.values():
-        pre = lane.preset
-        r_in, r_out = float(pre.road.reflectivity), float(pre.shoulder.reflectivity)
-        n = right_normals(lane.points)
-        left, right = lane.edges()
-        seed = lane.id.a * 1000 + lane.id.b
-        drawn = -pre.edge_ragged * (0.5 + 0.5 * smooth_noise(lane.curve.s, 9.0, seed)) * (
-            0.6 + 0.4 * smooth_noise(lane.curve.s, 2.3, seed + 1))
-        for edge, inner, outward in ((left, lane.left_inner, -n), (right, lane.right_inner, n)):
-            if pre.edge_ragged <= 0 or abs(r_in - r_out) < 5:
-                out.append(edge)
-                continue
-            pts = edge[:, None, :] + outward[:, None, :] * offs[None, :, None]
-            refl = _bilinear(ground, pts.reshape(-1, 2)).reshape(len(edge), len(offs))
-            share = np.clip((refl - r_out) / (r_in - r_out), 0.0, 1.0)
-            # Road from 1 m inside: the visible edge lies `sum(share) * step` from there.
-            road = share.sum(axis=1) * 0.02
-            move = np.where((road > 0.1) & (road < 1.9), road - 1.0, drawn)
-            move = np.where(inner, 0.0, move)
-            out.append(edge + outward * move[:, None])
-    return out
-
-
-def _bilinear(ground: GroundRaster, en: np.ndarray) -> np.ndarray:
-    """The reflectivity raster at (n, 2) east/north points, bilinear."""
-    c = ground.geometry.to_cells(en)
-    img = ground.reflectivity.astype(np.float32)
-    x = np.clip(c[:, 0], 0, img.shape[1] - 1.001)
-    y = np.clip(c[:, 1], 0, img.shape[0] - 1.001)
-    x0, y0 = x.astype(int), y.astype(int)
-    fx, fy = x - x0, y - y0
-    return ((img[y0, x0] * (1 - fx) + img[y0, x0 + 1] * fx) * (1 - fy)
-            + (img[y0 + 1, x0] * (1 - fx) + img[y0 + 1, x0 + 1] * fx) * fy)
-
-
-def truth_for(detector: str, world: World, ground: GroundRaster) -> list[np.ndarray]:
-    """Paint and lane edges; for the road-region detectors the pavement's edges instead of the
-    lanes' (inner lane edges are the same in both)."""
-    if detector in REGION_DETECTORS:
-        return [p.points for p in paint_lines(world)] + pavement_edges(world, ground)
-    return true_polylines(world)
-
-
-def to_local(en: np.ndarray, east: float, north: float, heading_deg: float) -> np.ndarray:
-    h = np.radians(heading_deg)
-    d = en - np.array([east, north])
-    fwd = np.array([np.sin(h), np.cos(h)])
-    right = np.array([np.cos(h), -np.sin(h)])
-    return np.column_stack([d @ right, d @ fwd])
-
-
-def polyline_distance(pts: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance of each point to a polyline (nearest segment)."""
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    t = np.clip(np.einsum("psk,sk->ps", pts[:, None, :] - a[None], ab) / np.maximum((ab**2).sum(1), 1e-12), 0, 1)
-    proj = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(-1)).min(axis=1)
-
-
-class Score:
-    def __init__(self, near: float = 5.0, far: float = 20.0) -> None:
-        self.near, self.far = near, far
-        self.errors: list[float] = []
-        self.conf: list[float] = []
-        self.false_conf: list[float] = []
-        self.frames = 0
-        self.matched_frames = 0
-
-    def add(self, fits: list[Fit], truth_local: list[np.ndarray]) -> None:
-        self.frames += 1
-        lines = []
-        for ln in truth_local:
-            keep = (ln[:, 1] > self.near - 15) & (ln[:, 1] < self.far + 15) & (np.abs(ln[:, 0]) < 30)
-            if keep.sum() >= 2:
-                lines.append(ln[keep])
-        matched = False
-        for f in fits:
-            self.conf.append(f.strength)
-            y = np.arange(max(self.near, f.start), min(self.far, f.valid_length) + 1e-9, 1.0)
-            if y.size == 0 or not lines:
-                continue
-            pts = np.column_stack([f.x_at(y), y])
-            dist = min((polyline_distance(pts, ln) for ln in lines), key=lambda d: float(d.mean()))
-            if float(dist.max()) > 0.5:
-                self.false_conf.append(f.strength)
-            else:
-                self.errors += dist.tolist()
-                matched = True
-        self.matched_frames += matched
-
-    def summary(self) -> dict:
-        e, c = np.asarray(self.errors), np.asarray(self.conf)
-        q = lambda a, p: round(float(np.percentile(a, p)), 3) if a.size else None  # noqa: E731
-        return {"frames": self.frames, "median_m": q(e, 50), "p95_m": q(e, 95),
-                "false_per_frame": round(len(self.false_conf) / max(self.frames, 1), 3),
-                "frames_with_a_true_line": round(self.matched_frames / max(self.frames, 1), 3),
-                "confidence": {"p50": q(c, 50), "p90": q(c, 90), "max": q(c, 100)},
-                "false_confidence": {"p50": q(np.asarray(self.false_conf), 50),
-                                     "max": q(np.asarray(self.false_conf), 100)}}
-
-
 def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | None = None,
                 overrides: dict | None = None, motion: bool = True) -> dict:
     world = World(load_scenario(SCENARIOS / f"{scenario}.yaml"))
@@ -188,7 +58,7 @@ def camera_eval(detector: str, scenario: str, frames: int, overlay_dir: Path | N
     poses = run_lockstep(world).poses
     step = max(1, len(poses) // frames)
     truth = truth_for(detector, world, ground)
-    score = Score(*((0.0, 8.0) if detector == "side_camera" else (5.0, 20.0)))
+    score = Score(*score_window(detector))
     last = None
     for k, pose in enumerate(poses[::step][:frames]):
         img, _ = renderer.render(pose.x, pose.y, pose.heading, k)
@@ -233,7 +103,7 @@ def lidar_eval(scenario: str, frames: int) -> dict:
     run = run_lockstep(world)
     core = LidarRoad()
     truth = true_polylines(world)
-    score = Score(-5.0, 7.0)
+    score = Score(*score_window("lidar_road"))
     k = 0
     for i in range(min(frames, len(run.poses) - 1)):
         a, b, st = run.poses[i], run.poses[i + 1], run.states[i]

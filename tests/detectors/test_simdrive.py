@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hal.sim.detector_score import Score, polyline_distance, to_local
 from modules.lanegeom import Fit
-from tests.detectors.simdrive import Score, camera_eval, lidar_eval, polyline_distance, to_local
+from tests.detectors.simdrive import camera_eval, lidar_eval
 
 
 def test_local_frame_and_polyline_distance() -> None:
@@ -33,10 +34,11 @@ def test_lidar_on_nqe_curbs() -> None:
 def test_pavement_edge_lies_inside_the_overgrown_lane_edge() -> None:
     """The region detectors' truth: on plumbrook the visible pavement edge is within
     `edge_ragged` inside the lane edge; inner edges (between lanes) are the lane edges."""
+    from hal.sim.detector_score import pavement_edges
     from hal.sim.ground_cache import load_ground
     from hal.sim.scenario import load_scenario
     from hal.sim.world import World
-    from tests.detectors.simdrive import SCENARIOS, pavement_edges
+    from tests.detectors.simdrive import SCENARIOS
 
     world = World(load_scenario(SCENARIOS / "plumbrook.yaml"))
     edges = pavement_edges(world, load_ground(world))

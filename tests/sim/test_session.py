@@ -1,6 +1,6 @@
 """manifests/sim.yaml as processes: the world, the vehicle controller, the bridge, the map path
-source and the LIDAR chain (sim scans -> SICK emulator on a pty -> the hal.sick driver node),
-ending with the scorecard. The cameras are covered by test_camera_backend; they are left out
+source and the LIDAR chain (sim scans -> SICK emulator on a pty -> the hal.sick driver node ->
+the LIDAR Road detector), ending with the scorecard, the detector's line included. The cameras are covered by test_camera_backend; they are left out
 here (an overlay removes them) to keep the test light."""
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ modules:
   - {{name: map_path, params: {{scenario: {scen}}}}}
   - {{name: sim_lidar, params: {{scenario: {scen}, link: {link}}}}}
   - {{name: sick_road, params: {{port: {link}}}}}
+  - {{name: lidar_road, entry: "modules.lidar_road.node:LidarRoadNode", computer: sim,
+     params: {{lidar: road, calibration: {REPO / 'manifests' / 'calib' / 'sim' / 'lidar_road.yaml'}}}}}
 {cams}
 recorders:
   - {{computer: sim, dir: {out / 'logs'}}}
@@ -46,6 +48,10 @@ recorders:
     assert card["distance_m"] > 20.0  # the car drove the map path
     assert card["first_exit_s"] is not None  # and, following the raw map, left its lane
     assert '"scorecard": "short"' in r.stdout
+    # The LIDAR detector's reports reached the world node and were scored against the truth.
+    lidar = card["detectors"]["lidar_road@road"]
+    assert lidar["frames"] >= 5, lidar
+    assert "DETECTOR lidar_road@road:" in r.stdout
     logs = sorted((out / "logs").rglob("*.mcap"))
     assert logs, "the recorder wrote no file"
     assert len(read_true_poses(logs[0])) > 100
