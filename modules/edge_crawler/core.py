@@ -80,7 +80,7 @@ class EdgeCrawlerParams(BaseModel):
     near_free: float = Field(8.0, ge=0, description="m: curves starting nearer get no penalty")
     near_norm: float = Field(20.0, gt=0, description="m beyond near_free for the full penalty")
     min_confidence: float = Field(0.1, ge=0, le=1, description="lines whose 7.3 score is below this are not published (0 = all, as the thesis)")
-    # Our addition to 7.3, only with a context (see `support`)
+    # Our addition to 7.3 (see `support`); the lane width is the context's, else the prior below
     w_lane: float = Field(0.4, ge=0, description="lost by a line with no credible parallel line a whole number of lane widths away")
     w_exterior: float = Field(0.3, ge=0, description="lost by a line beyond a credible parallel line, not a lane width beyond it")
     support_min: float = Field(0.3, ge=0, le=1, description="7.3 score of a line that counts as credible for the two terms above")
@@ -88,6 +88,9 @@ class EdgeCrawlerParams(BaseModel):
     support_overlap: float = Field(3.0, ge=0, description="m of road two lines must share to be compared")
     boundary_width: float = Field(1.0, ge=0, description="m: lines closer than this are one boundary (paint beside a curb)")
     lane_tolerance: float = Field(0.25, ge=0, description="share of a lane width a lane-width gap may be off")
+    default_lane_width: float = Field(3.6, ge=0, description="m: the lane width of the two terms above without a "
+                                      "context (an RNDF's usual 12 ft); 0 = without a context, 7.3's score alone")
+    default_lanes: int = Field(2, ge=1, description="lanes of the road without a context, for the same terms")
     dedupe: float = Field(0.01, ge=0, description="m^2: fits this close (A1) to a better one are dropped; 0 = keep all")
 
 
@@ -208,8 +211,12 @@ class EdgeCrawler:
                 continue
             fits.append(fit)
         det.fits = self._dedupe(fits)
-        if ctx is not None and (p.w_lane > 0 or p.w_exterior > 0):
-            det.fits = self._context_confidence(det.fits, ctx)
+        # Without the Road Tracker's context the same terms use the prior lane width: measured on
+        # hal.sim's plumbrook (a weak case), the context-less lines reached 0.81 (false ones 0.59,
+        # 0.82 in a live session) against 0.41 / 0.19 with a context; with the prior, as with it.
+        width, lanes = (ctx.lane_width, ctx.num_lanes) if ctx is not None else (p.default_lane_width, p.default_lanes)
+        if width > 0 and (p.w_lane > 0 or p.w_exterior > 0):
+            det.fits = self._context_confidence(det.fits, width, lanes)
         # The overlay's full-frame pixels of everything removed, mapped in one call.
         if later:
             full = _split(view.to_full(np.vstack([px for _, px, _ in later])), [len(px) for _, px, _ in later])
@@ -328,7 +335,7 @@ class EdgeCrawler:
                 out[k] = Candidate(_refit(f, c=f.c + d), c.xy + [d, 0.0], c.seg, c.plane, c.far)
         return out
 
-    def _context_confidence(self, fits: list[Fit], ctx: RoadContext) -> list[Fit]:
+    def _context_confidence(self, fits: list[Fit], lane_width: float, lanes: int) -> list[Fit]:
         """7.3's score less the lane-width and exterior-line terms of `support`."""
         p = self.p
         if not fits:
@@ -336,7 +343,7 @@ class EdgeCrawler:
         base = np.array([f.strength for f in fits])
         s = sample_fits(stack_coeffs(fits), np.array([f.start for f in fits]),
                         np.array([f.valid_length for f in fits]), 1.0, p.far)
-        exterior, lane = support(s, base >= p.support_min, ctx.lane_width, ctx.num_lanes, p.support_tolerance,
+        exterior, lane = support(s, base >= p.support_min, lane_width, lanes, p.support_tolerance,
                                  p.support_overlap, p.boundary_width, p.lane_tolerance)
         conf = np.clip(base - p.w_lane * ~lane - p.w_exterior * exterior, 0.0, 1.0)
         return [_refit(f, strength=c) for f, c in zip(fits, conf.tolist(), strict=True)]

@@ -223,11 +223,15 @@ def test_support_lane_width_and_exterior_lines() -> None:
 
 def test_context_lowers_a_sidewalk_below_the_lane_lines() -> None:
     """A concrete strip beside the road: with the context's lane width, its edges lose the
-    lane term and the exterior one (ours, after thesis 11.1); the ego lane's lines keep more."""
+    lane term and the exterior one (ours, after thesis 11.1); the ego lane's lines keep more.
+    Without a context the prior lane width does the same; with no prior, 7.3's score alone."""
     road = two_lane_road(offset=-1.8, extra_edges=(Fit(0, 0, 4.6, valid_length=60),))
     img = render(road, GRID)
     ctx = RoadContext(stamp=0, lane_width=3.6, num_lanes=2)
-    with_ctx, without = EdgeCrawler().detect(img, CAL, ctx).fits, EdgeCrawler().detect(img, CAL).fits
+    with_ctx = EdgeCrawler().detect(img, CAL, ctx).fits
+    without = EdgeCrawler(EdgeCrawlerParams(default_lane_width=0)).detect(img, CAL).fits
+    prior = EdgeCrawler().detect(img, CAL).fits
+    assert [f.strength for f in prior] == [f.strength for f in with_ctx]
 
     def best(fits: list[Fit], x: float) -> float:
         near = [f.strength for f in fits if abs(float(f.x_at(10.0)) - x) < 0.3]
