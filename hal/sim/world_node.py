@@ -43,22 +43,23 @@ class SimWorld(Module):
 
         from hal.sim.ground_cache import load_ground
         from hal.sim.scenario import load_scenario
+        from hal.sim.truth_lanes import TrueLaneTracker
         from hal.sim.world import World
 
         self.world = World(load_scenario(self.params.scenario))
-        ground = await asyncio.to_thread(load_ground, self.world)
-        from hal.sim.truth_lanes import TrueLaneTracker
-
         self.poses: list[TruePose] = []
         self._pose_stamps: list[int] = []
         self.scored = False
+        self.detectors = None
         self._t0 = time.monotonic()
         self.lanes = TrueLaneTracker(self.world)
         self.lanes_out = self.output("dex/truth/lanes")
         self._last_lanes = 0.0
+        # Follow the car before building the ground: on a fresh machine that takes seconds, in
+        # which the simulated vehicle already drives (the scorecard missed its first 2.7 s).
         self.on("dex/truth/pose", self._on_pose)
+        ground = await asyncio.to_thread(load_ground, self.world)
         self.every(1.0, self._check)
-        self.detectors = None
         if self.params.score_detectors:
             from hal.sim.detector_score import LiveScores
 
