@@ -45,7 +45,7 @@ class CameraDetectorNode(Module):
         self.core = self.make_core(self.params)
         self.detector_name = self.params.detector.name
         self.out = self.output(f"dex/detect/{self.detector_name}/lines")
-        self.ctx = self.input("dex/tracker/context")
+        self.ctx = self.input("dex/tracker/context", optional=True)  # works without it (issue 9)
         self.frames_done = 0
         self.on(f"dex/camera/{self.params.camera}/frame", self.on_frame, maxlen=1)
 

@@ -12,6 +12,7 @@ class TickerParams(BaseModel):
     model_config = {"extra": "forbid"}
     rate_hz: float = 20.0
     offset: float = 0.0
+    context_optional: bool = False
 
 
 class Ticker(Module):
@@ -21,7 +22,7 @@ class Ticker(Module):
 
     async def setup(self) -> None:
         self.out = self.output("dex/detect/ticker/lines")
-        self.ctx = self.input("dex/tracker/context")
+        self.ctx = self.input("dex/tracker/context", optional=self.params.context_optional)
         self.n = 0
         self.every(1.0 / self.params.rate_hz, self.step)
 

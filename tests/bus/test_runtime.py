@@ -68,6 +68,19 @@ def test_module_process_status_liveliness_and_sigterm(hub) -> None:
             proc.wait(timeout=5)
 
 
+def test_a_stale_optional_input_is_listed_but_does_not_degrade(hub) -> None:
+    bus, ep = hub
+    status = bus.latest("dex/status/opt", timeout=5.0)
+    proc = start_module(ep, "--name", "opt", "--params", json.dumps({"context_optional": True}))
+    try:
+        assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
+        st = status.get()
+        assert st.state == ModuleState.RUNNING and st.stale_inputs == ["dex/tracker/context"], st
+    finally:
+        proc.kill()
+        proc.wait(timeout=5)
+
+
 def test_bad_params_refused_before_running(hub) -> None:
     _bus, ep = hub
     proc = start_module(ep, "--params", json.dumps({"rate_hz": "fast"}))

@@ -95,6 +95,7 @@ class Module:
         self.stopping = threading.Event()  # for threads started with spawn_thread
         self._outputs: list[Publisher] = []
         self._inputs: list[LatestReader[Any]] = []
+        self._optional: set[int] = set()  # id() of inputs whose staleness does not degrade
         self._tasks: list[asyncio.Task[Any]] = []
         self._threads: list[threading.Thread] = []
         self._stop: asyncio.Event | None = None
@@ -110,11 +111,16 @@ class Module:
         self._outputs.append(pub)
         return pub
 
-    def input(self, key: str, timeout: float | None = None) -> LatestReader[Any]:
+    def input(self, key: str, timeout: float | None = None, optional: bool = False) -> LatestReader[Any]:
+        """The latest-value reader of `key`. A stale input makes the module DEGRADED unless it
+        is `optional` (one the module works without, e.g. the detectors' road context); either
+        way it is listed in the status's `stale_inputs`."""
         real = self.key(key)
         t = self.timeouts.get(key, self.timeouts.get(real, timeout))
         reader = self._bus.latest(real, t, registry.lookup(key).model)
         self._inputs.append(reader)
+        if optional:
+            self._optional.add(id(reader))
         return reader
 
     def on(self, key: str, handler: Callable[[Any], Any], maxlen: int | None = None) -> None:
@@ -192,9 +198,10 @@ class Module:
     def status(self) -> ModuleStatus:
         self._heartbeat += 1
         _rec, dropped, malformed = STATS.snapshot()
-        stale = [r.key for r in self._inputs if r.stale]
+        stale_readers = [r for r in self._inputs if r.stale]
+        stale = [r.key for r in stale_readers]
         state = self.state
-        if state == ModuleState.RUNNING and stale:
+        if state == ModuleState.RUNNING and any(id(r) not in self._optional for r in stale_readers):
             state = ModuleState.DEGRADED
         return ModuleStatus(
             stamp=self.clock.now_ns(), source=self.name, module=self.name,
