@@ -6,8 +6,8 @@
 # The calibrations are the simulated rig's (`dexlaunch sim calibrations scenarios/plumbrook.yaml
 # -o manifests/calib/sim`). All 20 processes on one 2-core machine use it fully: the detectors
 # keep only the newest frame, so they run below the cameras' 15 Hz when the CPU is short. The
-# detectors' tracker/context input stays stale (shown as "degraded" in `dexlaunch ps`) until the
-# Road Tracker exists; they work without it (issue 9).
+# detectors' tracker/context input stays stale (listed in `dexlaunch ps`) until the Road Tracker
+# exists; it is optional, they work without it (issue 9).
 include: sim.yaml
 modules:
   - name: edge_crawler
