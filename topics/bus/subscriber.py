@@ -89,22 +89,23 @@ class Subscriber(Generic[M]):
         """The next (key, message), or None after `timeout` seconds."""
         if self._loop is None:
             self._loop = asyncio.get_running_loop()
+        waited = False
         while True:
             with self._lock:
-                queued = self._q.popleft() if self._q else None
-            if queued is not None:
-                # Already here, so nothing above awaited: yield once, or a backlog (a slow
-                # handler, a starved CPU) runs its handler back to back and starves the loop's
-                # other tasks, the 1 Hz heartbeat among them, until the watchdog kills the module.
-                await asyncio.sleep(0)
-                return queued
-            with self._lock:
-                if self._q:
-                    continue  # came in between the two locks
-                if self._closed:
-                    return None
-                fut = self._loop.create_future()
-                self._waiter = fut
+                got = self._q.popleft() if self._q else None
+                if got is None:
+                    if self._closed:
+                        return None
+                    fut = self._loop.create_future()
+                    self._waiter = fut
+            if got is not None:
+                if not waited:
+                    # Already queued, so this call has not awaited: yield once, or a backlog (a
+                    # slow handler, a starved CPU) runs its handler back to back and starves the
+                    # loop's other tasks, the 1 Hz heartbeat among them, until the watchdog
+                    # kills the module. (After a wait the loop has run them already.)
+                    await asyncio.sleep(0)
+                return got
             try:
                 await asyncio.wait_for(fut, timeout)
             except TimeoutError:
@@ -112,6 +113,7 @@ class Subscriber(Generic[M]):
             finally:
                 with self._lock:
                     self._waiter = None
+            waited = True
 
     async def next(self, timeout: float | None = None) -> M | None:
         got = await self.next_with_key(timeout)
