@@ -159,7 +159,7 @@ class Slot:
                     await self._wait_wake()
                 continue
             self.state = "backoff"
-            await self._wait_wake(decision.delay_s)
+            await self._backoff(decision.delay_s)
         self.state = "stopped"
 
     async def _start(self) -> None:
@@ -217,6 +217,14 @@ class Slot:
                 self.log.flush()
             if self.echo is not None:
                 self.echo(self, line)
+
+    async def _backoff(self, delay_s: float) -> None:
+        """The whole backoff, unless the launcher stops or an attach takes the slot. Other wakes
+        (the dead copy's liveliness token going, which comes right after its exit) used to end
+        it early, so every restart came within milliseconds, whatever the policy said."""
+        deadline = time.monotonic() + delay_s
+        while not self.stopping and not self.attached_by and (left := deadline - time.monotonic()) > 0:
+            await self._wait_wake(left)
 
     async def _wait_wake(self, timeout: float | None = None) -> None:
         try:

@@ -20,7 +20,30 @@ from tests.launch.helpers import (
     write_manifest,
 )
 
-TICK_BACKOFF = 0.2
+# The killed ticker's data gap (its backoff plus a restart) must outlast the listener's 0.3 s
+# input timeout, or a fast zygote restart (5-20 ms) leaves the listener no timeout to count.
+TICK_BACKOFF = 0.5
+LISTEN_TIMEOUT = 0.3
+
+
+def backoffs(text: str, module: str) -> list[tuple[float, float]]:
+    """(announced backoff, seconds from that line to the next start) for each restart of
+    `module`, from the launcher's HH:MM:SS.mmm stamps."""
+    def secs(stamp: str) -> float:
+        h, m, sec = stamp.split(":")
+        return int(h) * 3600 + int(m) * 60 + float(sec)
+
+    out, said = [], None
+    for line in text.splitlines():
+        if f" pc/{module}: " not in line:
+            continue
+        stamp = secs(line.split()[0])
+        if (hit := re.search(r"restart in ([0-9.]+) s", line)) is not None:
+            said = (float(hit.group(1)), stamp)
+        elif "started pid" in line and said is not None:
+            out.append((said[0], stamp - said[1]))
+            said = None
+    return out
 
 
 def rows_by_name(ep: str) -> dict[str, object]:
@@ -35,11 +58,11 @@ def test_kill9_crash_loop_watchdog_then_sigint(tmp_path: Path) -> None:
         {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
          "params": {"rate_hz": 20}, "restart": fast},
         {"name": "listener", "entry": "tests.launch.fault_modules:Listener", "computer": "pc",
-         "timeouts": {"dex/detect/ticker/lines": 0.3}},
+         "timeouts": {"dex/detect/ticker/lines": LISTEN_TIMEOUT}},
         {"name": "crasher", "entry": "tests.launch.fault_modules:Crasher", "computer": "pc",
          "params": {"after_s": 0.2}, "restart": {**fast, "max_restarts": 2, "backoff_s": 0.1}},
         {"name": "hanger", "entry": "tests.launch.fault_modules:Hanger", "computer": "pc",
-         "params": {"after_s": 1.5}, "watchdog_s": 1.0, "restart": fast},
+         "params": {"after_s": 1.5}, "watchdog_s": 1.0, "restart": {**fast, "backoff_s": 0.2}},
     ], grace_s=2.0)
     la = LauncherProc(man, log_dir=tmp_path / "logs")
     try:
@@ -68,6 +91,10 @@ def test_kill9_crash_loop_watchdog_then_sigint(tmp_path: Path) -> None:
         rows = wait_until(lambda: (r := rows_by_name(ep)).get("crasher") and
                           r["crasher"].state == "failed" and r, 5)
         assert rows and rows["crasher"].restarts == 2, la.text()
+        # Each restart waited its whole backoff (the launcher's own timestamps), although the
+        # dead copy's liveliness token goes during it.
+        waits = backoffs(la.text(), "crasher")
+        assert len(waits) == 2 and all(waited >= said - 0.002 for said, waited in waits), (waits, la.text())
 
         # The hung module is killed by its watchdog and restarted.
         assert la.wait_line(r"pc/hanger: watchdog: no heartbeat", 15), la.text()
