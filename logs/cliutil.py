@@ -5,26 +5,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
-
-
-def add_bus_args(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("bus (default: $DEX_BUS, as the launcher sets it)")
-    g.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
-                   help="Zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    g.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
-                   help="Zenoh endpoint to listen on (repeatable)")
-
-
-def bus_from_args(args: argparse.Namespace) -> Any:
-    from topics.bus import Bus, BusConfig
-
-    cfg = BusConfig.from_env()
-    if args.connect:
-        cfg.connect = list(args.connect)
-    if args.listen:
-        cfg.listen = list(args.listen)
-    return Bus(cfg)
 
 
 def fail(msg: str, code: int = 2) -> int:

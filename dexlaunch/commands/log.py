@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from logs.cliutil import add_bus_args
+from dexlaunch.commands._connect import add_bus_args
 
 DESCRIPTION = """\
 Batches, as DEXTER's centralized logging had them: `start` and `stop` drive every recorder on
@@ -58,7 +58,7 @@ def control(args: argparse.Namespace) -> int:
     import threading
     import time
 
-    from logs.cliutil import bus_from_args
+    from dexlaunch.commands._connect import bus_from_args
     from logs.recorder import default_batch
     from topics import codec
     from topics.messages import LogCommand, LogControl, ModuleStatus

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from logs.cliutil import add_bus_args, non_negative, positive
+from dexlaunch.commands._connect import add_bus_args
+from logs.cliutil import non_negative, positive
 
 DESCRIPTION = """\
 Record every topic of the session (or a selection) into one MCAP file, chunked, compressed and
@@ -47,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     import sys
     import time
 
-    from logs.cliutil import bus_from_args, fail
+    from dexlaunch.commands._connect import bus_from_args
+    from logs.cliutil import fail
     from logs.recorder import Recorder, RecorderParams, default_batch
 
     batch = default_batch()

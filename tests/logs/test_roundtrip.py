@@ -84,3 +84,28 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     print(f"inter-message timing error p95 {p95 * 1e3:.2f} ms, max {err.max() * 1e3:.2f} ms",
           file=sys.stderr)
     assert p95 < 0.005
+
+
+def test_record_finds_the_session_through_dex_connect(hub, publishers, procs, tmp_path: Path) -> None:
+    """Like topics, echo and ps, `dexlaunch record` without --connect (and outside a session,
+    no $DEX_BUS) joins $DEX_CONNECT; it used to join nothing and record only its own status."""
+    import os
+
+    bus, ep = hub
+    statuses = Statuses(bus, "record-")
+    out = tmp_path / "env.mcap"
+    env = {k: v for k, v in os.environ.items() if k != "DEX_BUS"} | {"DEX_CONNECT": ep}
+    rec = procs([*DEX, "record", "-o", str(out)], env=env)
+    lines = publishers("lines", ep, 30, 100.0)
+    lines.expect("ready")
+    assert wait_until(lambda: len(statuses) >= 1, 20), "the recorder never reported"
+    time.sleep(0.5)  # let the publisher find the recorder's subscription
+    lines.send("go")
+    lines.expect("done")
+    time.sleep(0.3)
+    rec.proc.send_signal(signal.SIGINT)
+    code, _stdout, stderr = rec.finish(30)
+    assert code == 0, stderr
+    with LogReader(str(out)) as r:
+        got = sum(m.topic == TOPICS[0] for m in r.messages())
+    assert got == 30
