@@ -212,7 +212,9 @@ class Launcher:
         self._make_slots()
         self._declare(self.bus, loop)
         self.emit(None, f"router on {', '.join(self.place.listen)}"
-                  + (f", dialing {', '.join(self.place.connect)}" if self.place.connect else ""))
+                  + (f", dialing {', '.join(self.place.connect)}" if self.place.connect else "")
+                  + (f" (other terminals: DEX_CONNECT={local_endpoint(self.place.listen[0])} dexlaunch ps)"
+                     if self.place.listen else ""))
         tasks = [asyncio.ensure_future(s.run(self._gone_fn(s))) for s in self.slots.values()]
         helpers = [asyncio.ensure_future(self._watchdog()),
                    asyncio.ensure_future(self._publish_states(self.bus))]
