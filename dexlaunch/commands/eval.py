@@ -15,6 +15,9 @@ DEXTER's 2 m width).
 LOG is an MCAP file recorded by the logs module (or written by `dexlaunch sim run`), or a JSON
 list of TruePose objects. Prints one JSON object (the scorecard); writes a PNG plot like
 Figure 28 (default LOG with .eval.png) and the JSON (default LOG with .eval.json).
+When the log holds detector reports (dex/detect/*/lines, as the recorder of
+manifests/sim_detectors.yaml keeps them), each detector is scored against the truth at its
+capture pose too, under "detectors", with a DETECTOR line each (as the live scorecard).
 Exit code 2 for a bad scenario or log.
 
 example:
@@ -60,8 +63,29 @@ def run(args: argparse.Namespace) -> int:
     plot = args.plot or args.log.with_suffix(".eval.png")
     out = args.json_out or args.log.with_suffix(".eval.json")
     card = {"log": str(args.log), "scenario": str(args.scenario), **score.summary(), "plot": str(plot)}
+    lines = _detector_lines(world, poses, args.log, card)
     cv2.imwrite(str(plot), plot_score(score, world.scenario.name))
     out.write_text(json.dumps({**card, "t": score.t.round(3).tolist(),
                                "error_lanes": score.error_lanes.round(4).tolist()}))
     print(json.dumps(card))
+    if lines:
+        print("\n".join(lines))
     return 0
+
+
+def _detector_lines(world, poses, log: Path, card: dict) -> list[str]:
+    """Score the log's detector reports (if any) into card["detectors"]; their text lines."""
+    from hal.sim.detector_score import LiveScores, scores_text
+    from hal.sim.ground_cache import load_ground
+    from hal.sim.poselog import read_line_reports
+
+    reports = read_line_reports(log)
+    if not reports:
+        return []
+    scores = LiveScores(world, load_ground(world))
+    for pose in sorted(poses, key=lambda p: p.stamp):
+        scores.add_pose(pose)
+    for r in reports:
+        scores.report(r)
+    card["detectors"] = scores.summary()
+    return scores_text(card["detectors"])

@@ -7,13 +7,15 @@ score the same way.
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from hal.sim.ground import GroundRaster, paint_lines
 from hal.sim.world import World, right_normals, smooth_noise
 from modules.lanegeom import Fit
 from modules.lanegeom.fit import from_line_fit
-from topics.messages import LineReport
+from topics.messages import LineReport, TruePose
 
 # They find where the pavement ends (kind road_edge).
 REGION_DETECTORS = ("color_roadbed", "texture_road", "side_camera")
@@ -154,10 +156,13 @@ def score_window(detector: str) -> tuple[float, float]:
 
 
 class LiveScores:
-    """A live session's detector reports, each scored against the truth at its capture pose.
+    """A session's detector reports, each scored against the truth at its capture pose: the
+    newest true pose up to the report's stamp (the pose a simulated camera rendered the frame
+    from; it stamps the frame when it renders it).
 
     One score per (detector, camera or LIDAR id): two Rake Edge modules on two cameras are two
-    rows. The caller supplies the true pose at the report's stamp."""
+    rows. Feed the true poses with `add_pose` (in stamp order) and the reports with `report`;
+    `add` scores a report at a given pose."""
 
     def __init__(self, world: World, ground: GroundRaster | None) -> None:
         """`ground` is needed only to score the region detectors (their truth is the visible
@@ -165,6 +170,22 @@ class LiveScores:
         self.world, self.ground = world, ground
         self._truth: dict[str, list[np.ndarray]] = {}
         self.scores: dict[tuple[str, str], Score] = {}
+        self._poses: list[TruePose] = []
+        self._stamps: list[int] = []
+
+    def add_pose(self, pose: TruePose) -> None:
+        self._poses.append(pose)
+        self._stamps.append(pose.stamp)
+
+    def report(self, report: LineReport) -> bool:
+        """Score `report` at its pose; False when no pose is that old (it is not counted)."""
+        i = bisect.bisect_right(self._stamps, report.stamp) - 1
+        if i < 0:
+            return False
+        pose = self._poses[i]
+        en = self.world.frame.to_en(pose.latitude, pose.longitude).reshape(2)
+        self.add(report, float(en[0]), float(en[1]), pose.heading)
+        return True
 
     def add(self, report: LineReport, east: float, north: float, heading: float) -> None:
         det = report.source

@@ -13,7 +13,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from topics.codec import DecodeError, decode, encode
-from topics.messages import Message, TruePose
+from topics.messages import LineReport, Message, TruePose
 
 TRUTH_TOPIC = "dex/truth/pose"
 
@@ -70,4 +70,25 @@ def read_true_poses(path: Path, topic: str = TRUTH_TOPIC) -> list[TruePose]:
             raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
     if not out:
         raise LogError(f"{path}: no {topic} messages" + (f" ({bad} could not be decoded)" if bad else ""))
+    return out
+
+
+def read_line_reports(path: Path) -> list[LineReport]:
+    """Every detector report (dex/detect/*/lines) of an MCAP run file, in log order; none for a
+    JSON file of poses. Reports that do not decode are skipped."""
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        return []
+    out: list[LineReport] = []
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        topics = [ch.topic for ch in reader.get_summary().channels.values()
+                  if ch.topic.startswith("dex/detect/") and ch.topic.endswith("/lines")]
+        if not topics:
+            return out
+        for _schema, _channel, message in reader.iter_messages(topics=topics):
+            try:
+                out.append(decode(LineReport, message.data))
+            except DecodeError:
+                pass
     return out

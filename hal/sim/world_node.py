@@ -12,7 +12,6 @@ as the offline drives score them), and the scorecard gets a line per detector.
 
 from __future__ import annotations
 
-import bisect
 import json
 import time
 from pathlib import Path
@@ -48,7 +47,6 @@ class SimWorld(Module):
 
         self.world = World(load_scenario(self.params.scenario))
         self.poses: list[TruePose] = []
-        self._pose_stamps: list[int] = []
         self.scored = False
         self.detectors = None
         self._t0 = time.monotonic()
@@ -68,7 +66,8 @@ class SimWorld(Module):
 
     def _on_pose(self, pose: TruePose) -> None:
         self.poses.append(pose)
-        self._pose_stamps.append(pose.stamp)
+        if self.detectors is not None:
+            self.detectors.add_pose(pose)
         now = time.monotonic()
         if now - self._last_lanes >= 0.1:  # 10 Hz, the registry's rate for dex/truth/lanes
             self._last_lanes = now
@@ -76,14 +75,8 @@ class SimWorld(Module):
             self.lanes_out.put(self.lanes.lanes(pose.stamp, float(en[0]), float(en[1]), pose.heading))
 
     def _on_lines(self, report: LineReport) -> None:
-        """Score a report at the newest true pose up to its capture stamp: the pose a simulated
-        camera rendered the frame from (it stamps the frame when it renders it)."""
-        i = bisect.bisect_right(self._pose_stamps, report.stamp) - 1
-        if i < 0 or self.detectors is None or self.scored:
-            return
-        pose = self.poses[i]
-        en = self.world.frame.to_en(pose.latitude, pose.longitude).reshape(2)
-        self.detectors.add(report, float(en[0]), float(en[1]), pose.heading)
+        if self.detectors is not None and not self.scored:
+            self.detectors.report(report)
 
     async def _check(self) -> None:
         if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:

@@ -62,3 +62,10 @@ recorders:
     assert "dex/lidar/road/scan" in topics  # the SICK driver node published the sim scans
     assert "dex/vehicle/breadcrumbs" in topics and "dex/vehicle/state" in topics
     assert "dex/truth/lanes" in topics
+    # `dexlaunch eval` scores the recorded run, the detector's reports included.
+    ev = subprocess.run([sys.executable, "-m", "dexlaunch", "eval", str(logs[0]), "--scenario", str(scen),
+                         "--plot", str(tmp_path / "e.png"), "--json", str(tmp_path / "e.json")],
+                        capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert ev.returncode == 0, ev.stderr
+    scored = json.loads(ev.stdout.splitlines()[0])["detectors"]["lidar_road@road"]
+    assert scored["frames"] >= 5 and "DETECTOR lidar_road@road:" in ev.stdout, ev.stdout
