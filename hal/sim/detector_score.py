@@ -1,8 +1,8 @@
 """Detections scored against the simulated world's true lines (issue 9 acceptance): the
 truth a detector should find, in the vehicle's local frame, and a running score of its reports
 (lateral error of true detections, false lines, confidence). Shared by the offline drives
-(tests/detectors/simdrive.py) and the live session's world node (hal.sim.world_node), so both
-score the same way.
+(tests/detectors/simdrive.py), the live session's world node (hal.sim.world_node) and
+`dexlaunch eval` of a recorded run, so all three score the same way.
 """
 
 from __future__ import annotations
@@ -144,8 +144,6 @@ class Score:
                 "confidence": {"p50": q(c, 50), "p90": q(c, 90), "max": q(c, 100)},
                 "false_confidence": {"p50": q(np.asarray(self.false_conf), 50),
                                      "max": q(np.asarray(self.false_conf), 100)}}
-
-
 
 
 def score_window(detector: str) -> tuple[float, float]:
