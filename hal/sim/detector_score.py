@@ -97,11 +97,18 @@ def to_local(en: np.ndarray, east: float, north: float, heading_deg: float) -> n
 
 def polyline_distance(pts: np.ndarray, line: np.ndarray) -> np.ndarray:
     """Distance of each point to a polyline (nearest segment)."""
-    a, b = line[:-1], line[1:]
-    ab = b - a
+    return polyline_distances(pts, [line])[:, 0]
+
+
+def polyline_distances(pts: np.ndarray, lines: list[np.ndarray]) -> np.ndarray:
+    """(points, lines): each point's distance to each polyline (of 2 or more points), all
+    segments in one pass (per-line calls were most of a live report's 1.4 ms)."""
+    a = np.vstack([ln[:-1] for ln in lines])
+    ab = np.vstack([ln[1:] for ln in lines]) - a
+    starts = np.cumsum([0] + [len(ln) - 1 for ln in lines[:-1]])
     t = np.clip(np.einsum("psk,sk->ps", pts[:, None, :] - a[None], ab) / np.maximum((ab**2).sum(1), 1e-12), 0, 1)
     proj = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(-1)).min(axis=1)
+    return np.minimum.reduceat(np.sqrt(((pts[:, None, :] - proj) ** 2).sum(-1)), starts, axis=1)
 
 
 class Score:
@@ -115,11 +122,14 @@ class Score:
 
     def add(self, fits: list[Fit], truth_local: list[np.ndarray]) -> None:
         self.frames += 1
-        lines = []
-        for ln in truth_local:
-            keep = (ln[:, 1] > self.near - 15) & (ln[:, 1] < self.far + 15) & (np.abs(ln[:, 0]) < 30)
-            if keep.sum() >= 2:
-                lines.append(ln[keep])
+        lines: list[np.ndarray] = []
+        if truth_local:  # each line's points near the window, in order (one mask for all lines)
+            pts = np.vstack(truth_local)
+            keep = (pts[:, 1] > self.near - 15) & (pts[:, 1] < self.far + 15) & (np.abs(pts[:, 0]) < 30)
+            ids = np.repeat(np.arange(len(truth_local)), [len(ln) for ln in truth_local])[keep]
+            counts = np.bincount(ids, minlength=len(truth_local))
+            pieces = np.split(pts[keep], np.cumsum(counts)[:-1])
+            lines = [ln for ln, n in zip(pieces, counts, strict=True) if n >= 2]
         matched = False
         for f in fits:
             self.conf.append(f.strength)
@@ -127,7 +137,8 @@ class Score:
             if y.size == 0 or not lines:
                 continue
             pts = np.column_stack([f.x_at(y), y])
-            dist = min((polyline_distance(pts, ln) for ln in lines), key=lambda d: float(d.mean()))
+            each = polyline_distances(pts, lines)
+            dist = each[:, int(np.argmin(each.mean(axis=0)))]  # the nearest line on average
             if float(dist.max()) > 0.5:
                 self.false_conf.append(f.strength)
             else:
@@ -166,7 +177,7 @@ class LiveScores:
         """`ground` is needed only to score the region detectors (their truth is the visible
         pavement edge)."""
         self.world, self.ground = world, ground
-        self._truth: dict[str, list[np.ndarray]] = {}
+        self._truth: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # all points, split indices
         self.scores: dict[tuple[str, str], Score] = {}
         self._poses: list[TruePose] = []
         self._stamps: list[int] = []
@@ -190,12 +201,14 @@ class LiveScores:
         if det not in self._truth:
             if self.ground is None and det in REGION_DETECTORS:
                 raise ValueError(f"scoring {det} needs the ground raster (its truth is the pavement edge)")
-            self._truth[det] = (truth_for(det, self.world, self.ground) if self.ground is not None
-                                else true_polylines(self.world))
+            lines = (truth_for(det, self.world, self.ground) if self.ground is not None
+                     else true_polylines(self.world))
+            self._truth[det] = (np.vstack(lines), np.cumsum([len(ln) for ln in lines])[:-1])
         key = (det, report.camera)
         if key not in self.scores:
             self.scores[key] = Score(*score_window(det))
-        local = [to_local(t, east, north, heading) for t in self._truth[det]]
+        points, splits = self._truth[det]
+        local = np.split(to_local(points, east, north, heading), splits)  # one transform, not one a line
         self.scores[key].add([from_line_fit(f) for f in report.fits], local)
 
     def summary(self) -> dict[str, dict]:
