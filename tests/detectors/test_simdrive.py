@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hal.sim.detector_score import Score, polyline_distance, to_local
+from hal.sim.detector_score import Score, polyline_distance, polyline_distances, to_local
 from modules.lanegeom import Fit
 from tests.detectors.simdrive import camera_eval, lidar_eval
 
@@ -19,6 +19,18 @@ def test_local_frame_and_polyline_distance() -> None:
     dense = np.column_stack([np.zeros(51), np.linspace(0.0, 50.0, 51)])
     s.add([Fit(0, 0, 0.2, valid_length=30), Fit(0, 0, 3.0, valid_length=30)], [dense])
     assert s.summary()["false_per_frame"] == 1.0 and abs(s.summary()["median_m"] - 0.2) < 1e-9
+
+
+def test_polyline_distances_of_several_lines_match_a_dense_sampling() -> None:
+    rng = np.random.default_rng(3)
+    lines = [np.cumsum(rng.normal(0, 1, (n, 2)), axis=0) for n in (2, 5, 9)]
+    pts = rng.normal(0, 3, (7, 2))
+    got = polyline_distances(pts, lines)
+    for j, ln in enumerate(lines):
+        u = np.linspace(0, 1, 2001)[:, None]
+        dense = np.vstack([a + u * (b - a) for a, b in zip(ln[:-1], ln[1:], strict=True)])
+        brute = np.hypot(*(pts[:, None, :] - dense[None]).transpose(2, 0, 1)).min(axis=1)
+        assert np.allclose(got[:, j], brute, atol=2e-3)
 
 
 def test_rake_edge_on_nqe() -> None:
