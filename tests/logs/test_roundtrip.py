@@ -18,6 +18,22 @@ from tests.logs.conftest import DEX, Statuses
 TOPICS = ("dex/detect/peer/lines", "dex/camera/test/frame")
 
 
+def publish_then_stop(statuses: Statuses, rec, pubs: list) -> tuple[int, str, str]:
+    """Once the recorder reports, let each publisher send its burst, then Ctrl-C the recorder:
+    its (exit code, stdout, stderr)."""
+    for p in pubs:
+        p.expect("ready")
+    assert wait_until(lambda: len(statuses) >= 1, 20), "the recorder never reported"
+    time.sleep(0.5)  # let the publishers find the recorder's subscription
+    for p in pubs:
+        p.send("go")
+    for p in pubs:
+        p.expect("done")
+    time.sleep(0.3)
+    rec.proc.send_signal(signal.SIGINT)
+    return rec.finish(30)
+
+
 def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: Path) -> None:
     bus, ep = hub
     statuses = Statuses(bus, "record-")
@@ -25,17 +41,7 @@ def test_record_two_processes_then_play_back(hub, publishers, procs, tmp_path: P
     rec = procs([*DEX, "record", "-o", str(out), "--connect", ep, "--chunk-size", "1"])
     lines = publishers("lines", ep, 150, 100.0)
     frames = publishers("frames", ep, 20, 15.0)
-    lines.expect("ready")
-    frames.expect("ready")
-    assert wait_until(lambda: len(statuses) >= 1, 20), "the recorder never reported"
-    time.sleep(0.5)  # let the publishers find the recorder's subscription
-    lines.send("go")
-    frames.send("go")
-    lines.expect("done")
-    frames.expect("done")
-    time.sleep(0.3)
-    rec.proc.send_signal(signal.SIGINT)
-    code, stdout, stderr = rec.finish(30)
+    code, stdout, stderr = publish_then_stop(statuses, rec, [lines, frames])
     assert code == 0, stderr
     assert "0 dropped" in stdout
     live = [ln for ln in stdout.splitlines() if "msg/s" in ln]  # one line a second, not a TTY
@@ -96,15 +102,7 @@ def test_record_finds_the_session_through_dex_connect(hub, publishers, procs, tm
     out = tmp_path / "env.mcap"
     env = {k: v for k, v in os.environ.items() if k != "DEX_BUS"} | {"DEX_CONNECT": ep}
     rec = procs([*DEX, "record", "-o", str(out)], env=env)
-    lines = publishers("lines", ep, 30, 100.0)
-    lines.expect("ready")
-    assert wait_until(lambda: len(statuses) >= 1, 20), "the recorder never reported"
-    time.sleep(0.5)  # let the publisher find the recorder's subscription
-    lines.send("go")
-    lines.expect("done")
-    time.sleep(0.3)
-    rec.proc.send_signal(signal.SIGINT)
-    code, _stdout, stderr = rec.finish(30)
+    code, _stdout, stderr = publish_then_stop(statuses, rec, [publishers("lines", ep, 30, 100.0)])
     assert code == 0, stderr
     with LogReader(str(out)) as r:
         got = sum(m.topic == TOPICS[0] for m in r.messages())
