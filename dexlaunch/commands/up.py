@@ -18,7 +18,9 @@ manifest's listen endpoints.
 
 The computer is the one whose hostnames match this machine, or --computer NAME; `--computer
 all` runs every module of the manifest here. A live table is shown on a terminal; otherwise one
-line per event and every module output line. Module output is also kept in LOG_DIR/NAME.log.
+line per event and every module output line. Module output is also kept in LOG_DIR/NAME.log;
+on a terminal, what a module that ends the session printed last (the simulator's scorecard) is
+shown when the session ends.
 
 Exit code: 0 when no module failed, 1 when one crashed, was killed by its watchdog or given up
 on, 2 for a bad manifest (nothing is started then).
@@ -169,5 +171,5 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     gc.enable()
     code = asyncio.run(launcher.run(args.duration))
     if isinstance(report, TableReport):
-        print("\n".join(report.events))
+        print("\n".join([*report.events, *report.final_lines()]))
     return code

@@ -38,20 +38,30 @@ class PlainReport:
         await asyncio.Event().wait()
 
 
+RESULT_LINES = 40  # the last lines kept of each module that ends the session
+
+
 class TableReport:
-    """Redraws the table once a second; module output goes to the log files only."""
+    """Redraws the table once a second; module output goes to the log files only, except the
+    last lines of a module that ends the session: its result (the simulator's scorecard),
+    which `final_lines` gives for printing once the table is gone."""
 
     def __init__(self, header: str, out: TextIO = sys.stdout) -> None:
         self.out = out
         self.header = header
         self.events: deque[str] = deque(maxlen=8)
+        self.results: dict[str, deque[str]] = {}
 
     def event(self, slot: Slot | None, text: str) -> None:
         who = slot.spec.name if slot else "dexlaunch"
         self.events.append(f"{_stamp()} {who}: {text}")
 
     def echo(self, slot: Slot, line: str) -> None:
-        pass
+        if slot.spec.ends_session:
+            self.results.setdefault(slot.spec.name, deque(maxlen=RESULT_LINES)).append(line)
+
+    def final_lines(self) -> list[str]:
+        return [f"{name} | {line}" for name, lines in self.results.items() for line in lines]
 
     async def run(self, slots: dict[str, Slot]) -> None:
         while True:

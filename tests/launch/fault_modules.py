@@ -16,6 +16,7 @@ class FaultParams(BaseModel):
     model_config = {"extra": "forbid"}
     after_s: float = 0.3
     code: int = 3
+    say: str = ""  # printed just before the exit (a result line)
 
 
 class Crasher(Module):
@@ -31,6 +32,8 @@ class Crasher(Module):
         if self._first:  # `every` calls at once; crash on the next tick
             self._first = False
             return
+        if self.params.say:
+            print(self.params.say, flush=True)
         os._exit(self.params.code)
 
 
