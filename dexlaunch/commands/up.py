@@ -171,5 +171,5 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     gc.enable()
     code = asyncio.run(launcher.run(args.duration))
     if isinstance(report, TableReport):
-        print("\n".join([*report.events, *report.final_lines()]))
+        print("\n" + "\n".join([*report.events, *report.final_lines()]))  # below the last table
     return code
