@@ -19,9 +19,9 @@ DESCRIPTION = """\
 DEXTER lane detection stack: launch, supervise, inspect, record and replay.
 
 Typical use:
-  dexlaunch up manifests/sim.yaml     run the whole simulated stack on this machine
-  dexlaunch ps                        see every module of the session
-  dexlaunch echo dex/vehicle/state    print messages of one topic
+  dexlaunch up manifests/sim_detectors.yaml   the whole simulated stack with its road detectors
+  DEX_CONNECT=tcp/127.0.0.1:7448 dexlaunch ps  (another terminal) every module of that session
+  dexlaunch echo dex/vehicle/state            print messages of one topic
 Run `dexlaunch COMMAND --help` for the options of each command.
 """
 
