@@ -108,6 +108,8 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
     mark("launcher: manifest read")
     _import_runtime()
     mark("launcher: runtime imported")
+    for req in reqs:  # the modules this computer starts also get their preflight check
+        req["preflight"] = req["name"] in _starting_here(draft.manifest, args)
     zygote = None if args.no_zygote else _fork_zygote()
     mark("launcher: zygote forked")
     found = None
@@ -124,6 +126,23 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
     else:
         draft.add_findings([[Finding.from_json(f) for f in fs] for fs in found])
     return draft.result()
+
+
+def _only(args: argparse.Namespace) -> list[str] | None:
+    return [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+
+
+def _starting_here(man: Manifest | None, args: argparse.Namespace) -> set[str]:
+    """The names of the modules `up` will start (none when the manifest or the placement is bad:
+    those errors are reported later, and nothing starts then anyway)."""
+    from dexlaunch.placement import PlacementError, placement
+
+    if man is None:
+        return set()
+    try:
+        return {m.name for m in placement(man, args.computer, _only(args), args.listen).modules}
+    except (PlacementError, ValueError):
+        return set()
 
 
 def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
@@ -147,8 +166,7 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     try:
         for ep in args.listen or []:
             check_endpoint(ep, allow_any_port=False)
-        only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
-        place = placement(man, args.computer, only, args.listen)
+        place = placement(man, args.computer, _only(args), args.listen)
     except (PlacementError, ValueError) as exc:
         print(f"error: {args.manifest}: {exc}", file=sys.stderr)
         return 2

@@ -45,8 +45,9 @@ def error_findings(exc: ValidationError, prefix: tuple[Any, ...] = ()) -> list[F
     return out
 
 
-def entry_findings(name: str, entry: str, params: dict[str, Any]) -> list[Finding]:
-    """Import `entry` and validate `params` against its class's own `Params` model."""
+def entry_findings(name: str, entry: str, params: dict[str, Any], preflight: bool = False) -> list[Finding]:
+    """Import `entry` and validate `params` against its class's own `Params` model; with
+    `preflight` (the module is about to start on this computer) also run its `preflight`."""
     from topics.runtime import EntryError, Module, load_entry
 
     # Modules run as `python -m topics.runtime` from this directory, which puts it on their path.
@@ -59,10 +60,13 @@ def entry_findings(name: str, entry: str, params: dict[str, Any]) -> list[Findin
     if not (isinstance(cls, type) and issubclass(cls, Module)):
         return [Finding(("entry",), "not a topics.runtime.Module subclass", entry, True)]
     try:
-        cls.Params.model_validate(params)
+        model = cls.Params.model_validate(params)
     except ValidationError as exc:
         return error_findings(exc, ("params",))
-    return []
+    if not preflight:
+        return []
+    return [Finding(("params", key), problem, params.get(key), key in params)
+            for key, problem in cls.preflight(model)]
 
 
 def topic_findings(timeouts: list[str], remap: list[str]) -> list[Finding]:
@@ -82,12 +86,13 @@ def topic_findings(timeouts: list[str], remap: list[str]) -> list[Finding]:
 
 def module_request(name: str, entry: str, params: dict[str, Any], timeouts: list[str],
                    remap: list[str]) -> dict[str, Any]:
-    """What `check_request` needs of one module, as JSON (it crosses to the zygote)."""
+    """What `check_request` needs of one module, as JSON (it crosses to the zygote). A caller
+    that is about to start the module here sets "preflight": True in it."""
     return {"name": name, "entry": entry, "params": params, "timeouts": timeouts, "remap": remap}
 
 
 def check_request(req: dict[str, Any], entries: bool = True) -> list[Finding]:
     found = topic_findings(req["timeouts"], req["remap"])
     if entries:
-        found += entry_findings(req["name"], req["entry"], req["params"])
+        found += entry_findings(req["name"], req["entry"], req["params"], bool(req.get("preflight")))
     return found

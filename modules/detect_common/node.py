@@ -25,6 +25,14 @@ class CameraNodeParams(BaseModel):
     calibration: str = Field(..., description="camera calibration YAML (lanegeom format)")
 
 
+def camera_calibration(path: str) -> CameraCalibration:
+    """The camera calibration at `path`; ValueError (CalibrationError) naming the file."""
+    cal = load_calibration(path)
+    if not isinstance(cal, CameraCalibration):
+        raise ValueError(f"{path}: is a LIDAR calibration, a camera one is needed")
+    return cal
+
+
 class CameraDetectorNode(Module):
     """Subclasses set `Params` (with a `detector` field) and `make_core`.
 
@@ -37,11 +45,16 @@ class CameraDetectorNode(Module):
     def make_core(cls, params: Any) -> Any:
         raise NotImplementedError
 
+    @classmethod
+    def preflight(cls, params: Any) -> list[tuple[str, str]]:
+        try:
+            camera_calibration(params.calibration)
+        except ValueError as exc:  # CalibrationError is one
+            return [("calibration", str(exc))]
+        return []
+
     async def setup(self) -> None:
-        cal = load_calibration(self.params.calibration)
-        if not isinstance(cal, CameraCalibration):
-            raise ValueError(f"{self.params.calibration}: is a LIDAR calibration, a camera one is needed")
-        self.cal = cal
+        self.cal = camera_calibration(self.params.calibration)
         self.core = self.make_core(self.params)
         self.detector_name = self.params.detector.name
         self.out = self.output(f"dex/detect/{self.detector_name}/lines")

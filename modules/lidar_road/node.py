@@ -22,14 +22,27 @@ class Params(BaseModel):
     detector: LidarRoadParams = Field(default_factory=LidarRoadParams)
 
 
+def lidar_calibration(path: str) -> LidarCalibration:
+    """The LIDAR calibration at `path`; ValueError (CalibrationError) naming the file."""
+    cal = load_calibration(path)
+    if not isinstance(cal, LidarCalibration):
+        raise ValueError(f"{path}: is a camera calibration, a LIDAR one is needed")
+    return cal
+
+
 class LidarRoadNode(Module):
     Params = Params
 
+    @classmethod
+    def preflight(cls, params: Params) -> list[tuple[str, str]]:
+        try:
+            lidar_calibration(params.calibration)
+        except ValueError as exc:  # CalibrationError is one
+            return [("calibration", str(exc))]
+        return []
+
     async def setup(self) -> None:
-        cal = load_calibration(self.params.calibration)
-        if not isinstance(cal, LidarCalibration):
-            raise ValueError(f"{self.params.calibration}: is a camera calibration, a LIDAR one is needed")
-        self.cal = cal
+        self.cal = lidar_calibration(self.params.calibration)
         self.core = LidarRoad(self.params.detector)
         self.out = self.output(f"dex/detect/{self.params.detector.name}/lines")
         self.vehicle = self.input("dex/vehicle/state")

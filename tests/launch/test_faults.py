@@ -174,6 +174,47 @@ modules:
             (line, what, out.stderr)
 
 
+@pytest.mark.parametrize("how", ["zygote", "exec"])
+def test_a_missing_calibration_file_starts_nothing(tmp_path: Path, how: str) -> None:
+    """A module's preflight (here a detector's calibration file) is checked for the modules this
+    computer starts, before any starts; a module left out by --only is not held against it."""
+    import subprocess
+
+    from tests.conftest import REPO
+    from tests.launch.helpers import PY
+
+    port = free_port()
+    man = tmp_path / "cal.yaml"
+    man.write_text(f"""session: cal
+computers:
+  - name: pc
+    listen: [tcp/127.0.0.1:{port}]
+modules:
+  - name: tick
+    entry: tests.bus.sample_modules:Ticker
+    computer: pc
+  - name: rake
+    entry: modules.rake_edge.node:RakeEdgeNode
+    computer: pc
+    params: {{camera: front_left, calibration: {tmp_path / 'nope.yaml'}}}
+""")
+
+    def up(*extra: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([PY, "-m", "dexlaunch", "up", str(man), "--plain", "--duration", "1",
+                               "--log-dir", str(tmp_path / "logs"), *extra,
+                               *(["--no-zygote"] if how == "exec" else [])],
+                              cwd=REPO, capture_output=True, text=True, timeout=60)
+
+    out = up()
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert "started pid" not in out.stdout and "router on" not in out.stdout
+    assert any("cal.yaml:12:" in ln and "nope.yaml: cannot read" in ln for ln in out.stderr.splitlines()), \
+        out.stderr
+    assert up("--only", "tick").returncode == 0  # rake is not started, so its file is not needed
+    assert subprocess.run([PY, "-m", "dexlaunch", "check", str(man)], cwd=REPO, capture_output=True,
+                          timeout=60).returncode == 0  # `check` is not on the module's computer
+
+
 def test_modules_still_restart_when_the_zygote_is_gone(tmp_path: Path) -> None:
     import psutil
 

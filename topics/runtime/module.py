@@ -164,6 +164,13 @@ class Module:
         return th
 
     # ---- hooks -------------------------------------------------------------------------------
+    @classmethod
+    def preflight(cls, params: Any) -> list[tuple[str, str]]:
+        """What this module needs of the computer it is about to start on (a calibration file,
+        say), checked by `dexlaunch up` for the modules it starts before it starts any: a list
+        of (parameter, problem); none by default. `params` is the validated Params model."""
+        return []
+
     async def setup(self) -> None:
         """Declare inputs, outputs, handlers and periodic steps."""
 
