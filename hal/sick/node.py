@@ -35,13 +35,10 @@ class Params(BaseModel):
 def calibration_id(path: str) -> str:
     if not path:
         return IDENTITY
-    from modules.lanegeom.calibration_io import CalibrationError, load_calibration
+    from modules.lanegeom.calibration_io import load_calibration_as
     from modules.lanegeom.lidar import LidarCalibration
 
-    cal = load_calibration(path)
-    if not isinstance(cal, LidarCalibration):
-        raise CalibrationError(f"{path}: is a camera calibration, not a LIDAR one")
-    return cal.calibration_id
+    return load_calibration_as(path, LidarCalibration).calibration_id
 
 
 class SickNode(Module):

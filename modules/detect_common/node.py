@@ -14,7 +14,8 @@ from typing import Any, ClassVar
 from pydantic import BaseModel, Field
 
 from modules.detect_common.frame import frame_to_bgr
-from modules.lanegeom import CameraCalibration, load_calibration
+from modules.lanegeom import CameraCalibration
+from modules.lanegeom.calibration_io import calibration_problems, load_calibration_as
 from topics.messages import CameraFrame
 from topics.runtime import Module
 
@@ -23,14 +24,6 @@ class CameraNodeParams(BaseModel):
     model_config = {"extra": "forbid"}
     camera: str = Field("front_center", description="camera id: reads dex/camera/<camera>/frame")
     calibration: str = Field(..., description="camera calibration YAML (lanegeom format)")
-
-
-def camera_calibration(path: str) -> CameraCalibration:
-    """The camera calibration at `path`; ValueError (CalibrationError) naming the file."""
-    cal = load_calibration(path)
-    if not isinstance(cal, CameraCalibration):
-        raise ValueError(f"{path}: is a LIDAR calibration, a camera one is needed")
-    return cal
 
 
 class CameraDetectorNode(Module):
@@ -47,14 +40,10 @@ class CameraDetectorNode(Module):
 
     @classmethod
     def preflight(cls, params: Any) -> list[tuple[str, str]]:
-        try:
-            camera_calibration(params.calibration)
-        except ValueError as exc:  # CalibrationError is one
-            return [("calibration", str(exc))]
-        return []
+        return [("calibration", why) for why in calibration_problems(params.calibration, CameraCalibration)]
 
     async def setup(self) -> None:
-        self.cal = camera_calibration(self.params.calibration)
+        self.cal = load_calibration_as(self.params.calibration, CameraCalibration)
         self.core = self.make_core(self.params)
         self.detector_name = self.params.detector.name
         self.out = self.output(f"dex/detect/{self.detector_name}/lines")

@@ -16,7 +16,7 @@ Errors name the file, the line and the value.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import yaml
@@ -24,6 +24,8 @@ import yaml
 from modules.lanegeom.camera import CameraCalibration
 from modules.lanegeom.lidar import LidarCalibration
 from modules.lanegeom.rotation import Mount
+
+C = TypeVar("C", CameraCalibration, LidarCalibration)
 
 
 class CalibrationError(ValueError):
@@ -66,6 +68,25 @@ def load_calibration(path: str | Path) -> CameraCalibration | LidarCalibration:
     except OSError as exc:
         raise CalibrationError(f"{path}: cannot read: {exc.strerror}") from exc
     return parse_calibration(text, str(path))
+
+
+def load_calibration_as(path: str | Path, kind: type[C]) -> C:
+    """`load_calibration`, and CalibrationError unless it is a `kind` (camera or LIDAR) one."""
+    cal = load_calibration(path)
+    if not isinstance(cal, kind):
+        want, got = (("camera", "LIDAR") if kind is CameraCalibration else ("LIDAR", "camera"))
+        raise CalibrationError(f"{path}: is a {got} calibration, a {want} one is needed")
+    return cal
+
+
+def calibration_problems(path: str | Path, kind: type[CameraCalibration | LidarCalibration]) -> list[str]:
+    """Why the file at `path` is not a usable `kind` calibration (empty when it is): what a
+    node's preflight reports before anything starts."""
+    try:
+        load_calibration_as(path, kind)
+    except CalibrationError as exc:
+        return [str(exc)]
+    return []
 
 
 def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | LidarCalibration:

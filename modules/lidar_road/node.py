@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, Field
 
-from modules.lanegeom import LidarCalibration, load_calibration
+from modules.lanegeom import LidarCalibration
+from modules.lanegeom.calibration_io import calibration_problems, load_calibration_as
 from modules.lidar_road.core import LidarRoad, LidarRoadParams, motion_between
 from topics.messages import LidarScan
 from topics.runtime import Module
@@ -22,27 +23,15 @@ class Params(BaseModel):
     detector: LidarRoadParams = Field(default_factory=LidarRoadParams)
 
 
-def lidar_calibration(path: str) -> LidarCalibration:
-    """The LIDAR calibration at `path`; ValueError (CalibrationError) naming the file."""
-    cal = load_calibration(path)
-    if not isinstance(cal, LidarCalibration):
-        raise ValueError(f"{path}: is a camera calibration, a LIDAR one is needed")
-    return cal
-
-
 class LidarRoadNode(Module):
     Params = Params
 
     @classmethod
     def preflight(cls, params: Params) -> list[tuple[str, str]]:
-        try:
-            lidar_calibration(params.calibration)
-        except ValueError as exc:  # CalibrationError is one
-            return [("calibration", str(exc))]
-        return []
+        return [("calibration", why) for why in calibration_problems(params.calibration, LidarCalibration)]
 
     async def setup(self) -> None:
-        self.cal = lidar_calibration(self.params.calibration)
+        self.cal = load_calibration_as(self.params.calibration, LidarCalibration)
         self.core = LidarRoad(self.params.detector)
         self.out = self.output(f"dex/detect/{self.params.detector.name}/lines")
         self.vehicle = self.input("dex/vehicle/state")

@@ -5,7 +5,9 @@ import pytest
 
 from modules.lanegeom.calibration_io import (
     CalibrationError,
+    calibration_problems,
     load_calibration,
+    load_calibration_as,
     parse_calibration,
     save_calibration,
 )
@@ -50,6 +52,18 @@ def test_errors_name_file_line_and_value(text, message):
 def test_missing_file(tmp_path):
     with pytest.raises(CalibrationError, match="nope.yaml: cannot read"):
         load_calibration(tmp_path / "nope.yaml")
+
+
+def test_a_calibration_of_the_wrong_kind_is_named(tmp_path):
+    from modules.lanegeom.camera import CameraCalibration
+
+    save_calibration(LidarCalibration("road", Mount(y=2.1, z=1.0, pitch=-8.0)), tmp_path / "l.yaml")
+    assert load_calibration_as(tmp_path / "l.yaml", LidarCalibration).calibration_id == "road"
+    with pytest.raises(CalibrationError, match="l.yaml: is a LIDAR calibration, a camera one is needed"):
+        load_calibration_as(tmp_path / "l.yaml", CameraCalibration)
+    assert calibration_problems(tmp_path / "l.yaml", LidarCalibration) == []
+    assert calibration_problems(tmp_path / "gone.yaml", CameraCalibration)[0].endswith(
+        "gone.yaml: cannot read: No such file or directory")
 
 
 def test_intrinsics_only_calibration_has_no_ground(tmp_path):

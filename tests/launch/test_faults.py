@@ -46,6 +46,20 @@ def backoffs(text: str, module: str) -> list[tuple[float, float]]:
     return out
 
 
+def tick_manifest(path: Path, more_modules: str) -> Path:
+    """A one-computer manifest (line 6 on: a ticker, then `more_modules`) on a free port."""
+    path.write_text(f"""session: {path.stem}
+computers:
+  - name: pc
+    listen: [tcp/127.0.0.1:{free_port()}]
+modules:
+  - name: tick
+    entry: tests.bus.sample_modules:Ticker
+    computer: pc
+""" + more_modules)
+    return path
+
+
 def rows_by_name(ep: str) -> dict[str, object]:
     return {r.module: r for r in collect([ep], wait_s=1.1).rows}
 
@@ -144,20 +158,11 @@ def test_bad_manifest_starts_nothing_and_names_the_line(tmp_path: Path, how: str
     from tests.conftest import REPO
     from tests.launch.helpers import PY
 
-    port = free_port()
-    man = tmp_path / "bad.yaml"
-    man.write_text(f"""session: bad
-computers:
-  - name: pc
-    listen: [tcp/127.0.0.1:{port}]
-modules:
+    man = tick_manifest(tmp_path / "bad.yaml", """\
   - name: tick
     entry: tests.bus.sample_modules:Ticker
     computer: pc
-  - name: tick
-    entry: tests.bus.sample_modules:Ticker
-    computer: pc
-    params: {{rate_hz: fast}}
+    params: {rate_hz: fast}
   - name: ghost
     entry: tests.bus.sample_modules:Ghost
     computer: nowhere
@@ -183,16 +188,7 @@ def test_a_missing_calibration_file_starts_nothing(tmp_path: Path, how: str) -> 
     from tests.conftest import REPO
     from tests.launch.helpers import PY
 
-    port = free_port()
-    man = tmp_path / "cal.yaml"
-    man.write_text(f"""session: cal
-computers:
-  - name: pc
-    listen: [tcp/127.0.0.1:{port}]
-modules:
-  - name: tick
-    entry: tests.bus.sample_modules:Ticker
-    computer: pc
+    man = tick_manifest(tmp_path / "cal.yaml", f"""\
   - name: rake
     entry: modules.rake_edge.node:RakeEdgeNode
     computer: pc
