@@ -67,20 +67,13 @@ def _import_runtime() -> None:
     that a module needs but its entry: a zygote forked after this imports none of it again.
 
     OpenBLAS starts its threads when numpy loads, and a process with threads cannot be forked
-    safely: numpy loads with one, then the variable is put back for exec'd modules.
+    safely: numpy loads with one (`one_blas_thread`).
     """
-    import os
+    from dexlaunch.supervisor.zygote import one_blas_thread
 
-    blas = os.environ.get("OPENBLAS_NUM_THREADS")
-    os.environ["OPENBLAS_NUM_THREADS"] = "1"
-    try:
+    with one_blas_thread():
         import dexlaunch.supervisor.launcher  # noqa: F401
         import topics.runtime.__main__  # noqa: F401 - what each module runs
-    finally:
-        if blas is None:
-            del os.environ["OPENBLAS_NUM_THREADS"]
-        else:
-            os.environ["OPENBLAS_NUM_THREADS"] = blas
 
 
 def _fork_zygote() -> Zygote | None:

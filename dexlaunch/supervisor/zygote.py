@@ -25,6 +25,7 @@ SCM_RIGHTS fd; the forked module answers {"id", "pid"}.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import gc
 import json
@@ -33,6 +34,7 @@ import select
 import signal
 import socket
 import sys
+from collections.abc import Iterator
 
 from dexlaunch.trace import mark
 
@@ -153,6 +155,25 @@ def threads() -> int:
         return 1
 
 
+@contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """OPENBLAS_NUM_THREADS=1 while the block imports, then as it was (for exec'd modules).
+
+    OpenBLAS starts its thread pool when its library loads, and a process with threads cannot
+    be forked safely: numpy's loads in the launcher, and cv2 bundles its own, which loads with
+    the first detector or camera entry. Before this held for the entries too, every manifest
+    with a cv2 module left the zygote with two threads, and all its modules were exec'd."""
+    blas = os.environ.get("OPENBLAS_NUM_THREADS")
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    try:
+        yield
+    finally:
+        if blas is None:
+            del os.environ["OPENBLAS_NUM_THREADS"]
+        else:
+            os.environ["OPENBLAS_NUM_THREADS"] = blas
+
+
 def preload(modules: list[str]) -> dict:
     """Import the manifest's entry modules (cv2 and all) once, for every fork to share.
 
@@ -161,11 +182,12 @@ def preload(modules: list[str]) -> dict:
     """
     import importlib
 
-    for name in modules:
-        try:
-            importlib.import_module(name)
-        except Exception:  # noqa: BLE001 - `check` reports broken entries; the fork will too
-            pass
+    with one_blas_thread():
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001 - `check` reports broken entries; the fork will too
+                pass
     return {"preloaded": len(modules), "threads": threads()}
 
 
@@ -173,7 +195,8 @@ def check(reqs: list[dict]) -> dict:
     """The manifest checks that need the modules' code (the launcher maps them to file:line)."""
     from dexlaunch.manifest.entries import check_request
 
-    found = [[f.to_json() for f in check_request(r)] for r in reqs]
+    with one_blas_thread():
+        found = [[f.to_json() for f in check_request(r)] for r in reqs]
     return {"checked": found, "threads": threads()}
 
 
