@@ -77,6 +77,10 @@ class ModuleSpec(Strict):
         default=3.0, description="kill and restart when the heartbeat stops this long; null = off")
     startup_s: float = Field(default=20.0, gt=0, description="time allowed to the first heartbeat")
     env: dict[str, str] = Field(default_factory=dict)
+    nice: int = Field(
+        default=0, ge=0, le=19,
+        description="lower CPU priority (Unix nice 0-19), e.g. for modules that may lag on a "
+                    "shared machine")
     ends_session: bool = Field(
         default=False,
         description="when this module exits with code 0, the launcher stops the whole session "

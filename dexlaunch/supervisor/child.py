@@ -26,6 +26,8 @@ def module_argv(spec: ModuleSpec, restarts: int, params: dict[str, object] | Non
             "--name", spec.name, "--computer", spec.computer,
             "--params", json.dumps(spec.params if params is None else params),
             "--restarts", str(restarts)]
+    if spec.nice:
+        argv += ["--nice", str(spec.nice)]
     for k, v in spec.remap.items():
         argv += ["--remap", f"{k}={v}"]
     for k, t in spec.timeouts.items():

@@ -42,6 +42,8 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
     ap.add_argument("--remap", action="append", default=[], metavar="FROM=TO")
     ap.add_argument("--timeout", action="append", default=[], metavar="TOPIC=SECONDS")
     ap.add_argument("--restarts", type=int, default=0, help="restarts so far (for the status)")
+    ap.add_argument("--nice", type=int, default=0, metavar="N",
+                    help="lower this process's CPU priority by N (0-19) before it starts")
     ap.add_argument("--log-level", default="INFO")
     args = ap.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(),
@@ -60,6 +62,10 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
         print(f"error: parameters of {args.entry}: {exc}", file=sys.stderr)
         return 2
     timeouts = {k: float(v) for k, v in _pairs(args.timeout, "timeout").items()}
+    if args.nice:
+        import os
+
+        os.nice(args.nice)  # before the bus: Zenoh's threads inherit it
     mark("entry loaded")
     bus = Bus(BusConfig.from_env())
     mark("session open")
