@@ -118,6 +118,9 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
         draft.add_findings([check_request(r) for r in reqs])
     else:
         draft.add_findings([[Finding.from_json(f) for f in fs] for fs in found])
+        if zygote is not None and zygote.threads > 1:
+            print(f"dexlaunch: the zygote has {zygote.threads} threads after importing the modules' "
+                  "code (one of them starts a thread at import); modules start as fresh interpreters")
     return draft.result()
 
 

@@ -96,6 +96,7 @@ class Zygote:
         self._dead = False
         self._seen_ready = False  # replies that came before attach() (to `check`)
         self._safe: bool | None = None  # single-threaded after importing the entries
+        self.threads = 1  # the zygote's threads after the check (more: forking is unsafe)
 
     @classmethod
     def fork(cls) -> Zygote:
@@ -162,7 +163,8 @@ class Zygote:
             msg = json.loads(data)
             self._seen_ready |= bool(msg.get("ready"))
             if "checked" in msg:
-                self._safe = msg.get("threads", 1) <= 1
+                self.threads = int(msg.get("threads", 1))
+                self._safe = self.threads <= 1
                 return list(msg["checked"])
         return None
 

@@ -30,3 +30,21 @@ def test_a_cv2_module_is_forked_from_the_zygote(tmp_path: Path) -> None:
         assert la.stop() == 0
     finally:
         la.close()
+
+
+def test_an_entry_that_starts_a_thread_is_said_and_still_runs(tmp_path: Path) -> None:
+    """If an entry's import leaves the zygote with a thread, the launcher says so and starts
+    the modules as fresh interpreters instead of forking."""
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "th.yaml", "th", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc"},
+        {"name": "threaded", "entry": "tests.launch.threaded_import:Threaded", "computer": "pc"}])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    try:
+        assert la.wait_line("pc/threaded: running", 30) and la.wait_line("pc/tick: running", 30), la.text()
+        assert "modules start as fresh interpreters" in la.text(), la.text()
+        pid = la.started()["tick"][0]
+        assert b"-m\0topics.runtime" in Path(f"/proc/{pid}/cmdline").read_bytes()
+        assert la.stop() == 0
+    finally:
+        la.close()
