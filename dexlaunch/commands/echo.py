@@ -24,8 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def summarise(value):
+    """A message's fields for printing: long arrays summarised, enums by their value."""
+    import enum
+
     import numpy as np
 
+    if isinstance(value, enum.Enum):
+        return value.value  # `left`, not <LinePosition.LEFT: 'left'>
     if isinstance(value, np.ndarray):
         if value.size > 16:
             return f"<ndarray {value.dtype} {list(value.shape)} mean={float(value.mean()):.3g}>"

@@ -68,3 +68,14 @@ def test_topics_lists_live_topic_with_rate(hub) -> None:
     rows = {row["key"]: row for row in json.loads(r.stdout)}
     assert rows["dex/route/plan"]["model"] == "RoutePlan"
     assert rows["dex/route/plan"]["rate_hz"] > 5
+
+
+def test_echo_prints_enums_by_value_and_summarises_long_arrays() -> None:
+    import numpy as np
+
+    from dexlaunch.commands.echo import summarise
+    from topics.messages.lines import LinePosition
+
+    got = summarise({"fits": [{"position": LinePosition.LEFT}], "r": np.zeros(181), "f": np.ones(2)})
+    assert got["fits"] == [{"position": "left"}] and got["f"] == [1.0, 1.0]
+    assert got["r"].startswith("<ndarray float64 [181]")
