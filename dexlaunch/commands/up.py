@@ -101,8 +101,9 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
     mark("launcher: manifest read")
     _import_runtime()
     mark("launcher: runtime imported")
+    here = _starting_here(draft.manifest, args)
     for req in reqs:  # the modules this computer starts also get their preflight check
-        req["preflight"] = req["name"] in _starting_here(draft.manifest, args)
+        req["preflight"] = req["name"] in here
     zygote = None if args.no_zygote else _fork_zygote()
     mark("launcher: zygote forked")
     found = None
