@@ -82,9 +82,7 @@ def _detector_lines(world, poses, log: Path, card: dict) -> list[str]:
     reports = read_line_reports(log)
     if not reports:
         return []
-    scores = LiveScores(world, load_ground(world))
-    for pose in sorted(poses, key=lambda p: p.stamp):
-        scores.add_pose(pose)
+    scores = LiveScores(world, load_ground(world), sorted(poses, key=lambda p: p.stamp))
     for r in reports:
         scores.report(r)
     card["detectors"] = scores.summary()

@@ -121,13 +121,21 @@ class Score:
         self.matched_frames = 0
 
     def add(self, fits: list[Fit], truth_local: list[np.ndarray]) -> None:
+        """Score one frame's fits against the true polylines (local frame)."""
+        if not truth_local:
+            self.add_stacked(fits, np.zeros((0, 2)), [])
+            return
+        self.add_stacked(fits, np.vstack(truth_local), [len(ln) for ln in truth_local])
+
+    def add_stacked(self, fits: list[Fit], pts: np.ndarray, lengths: list[int]) -> None:
+        """`add` with the polylines given as one (n, 2) array of all their points, in order,
+        and each polyline's point count."""
         self.frames += 1
         lines: list[np.ndarray] = []
-        if truth_local:  # each line's points near the window, in order (one mask for all lines)
-            pts = np.vstack(truth_local)
+        if lengths:  # each line's points near the window, in order (one mask for all lines)
             keep = (pts[:, 1] > self.near - 15) & (pts[:, 1] < self.far + 15) & (np.abs(pts[:, 0]) < 30)
-            ids = np.repeat(np.arange(len(truth_local)), [len(ln) for ln in truth_local])[keep]
-            counts = np.bincount(ids, minlength=len(truth_local))
+            ids = np.repeat(np.arange(len(lengths)), lengths)[keep]
+            counts = np.bincount(ids, minlength=len(lengths))
             pieces = np.split(pts[keep], np.cumsum(counts)[:-1])
             lines = [ln for ln, n in zip(pieces, counts, strict=True) if n >= 2]
         matched = False
@@ -170,28 +178,22 @@ class LiveScores:
     from; it stamps the frame when it renders it).
 
     One score per (detector, camera or LIDAR id): two Rake Edge modules on two cameras are two
-    rows. Feed the true poses with `add_pose` (in stamp order) and the reports with `report`;
-    `add` scores a report at a given pose."""
+    rows. `report` scores a report at its pose from `poses`, the caller's list of true poses in
+    stamp order (a live caller keeps appending to it); `add` scores a report at a given pose."""
 
-    def __init__(self, world: World, ground: GroundRaster | None) -> None:
+    def __init__(self, world: World, ground: GroundRaster | None, poses: list[TruePose]) -> None:
         """`ground` is needed only to score the region detectors (their truth is the visible
         pavement edge)."""
-        self.world, self.ground = world, ground
-        self._truth: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # all points, split indices
+        self.world, self.ground, self.poses = world, ground, poses
+        self._truth: dict[str, tuple[np.ndarray, list[int]]] = {}  # all points, each line's count
         self.scores: dict[tuple[str, str], Score] = {}
-        self._poses: list[TruePose] = []
-        self._stamps: list[int] = []
-
-    def add_pose(self, pose: TruePose) -> None:
-        self._poses.append(pose)
-        self._stamps.append(pose.stamp)
 
     def report(self, report: LineReport) -> bool:
         """Score `report` at its pose; False when no pose is that old (it is not counted)."""
-        i = bisect.bisect_right(self._stamps, report.stamp) - 1
+        i = bisect.bisect_right(self.poses, report.stamp, key=lambda p: p.stamp) - 1
         if i < 0:
             return False
-        pose = self._poses[i]
+        pose = self.poses[i]
         en = self.world.frame.to_en(pose.latitude, pose.longitude).reshape(2)
         self.add(report, float(en[0]), float(en[1]), pose.heading)
         return True
@@ -203,13 +205,13 @@ class LiveScores:
                 raise ValueError(f"scoring {det} needs the ground raster (its truth is the pavement edge)")
             lines = (truth_for(det, self.world, self.ground) if self.ground is not None
                      else true_polylines(self.world))
-            self._truth[det] = (np.vstack(lines), np.cumsum([len(ln) for ln in lines])[:-1])
+            self._truth[det] = (np.vstack(lines), [len(ln) for ln in lines])
         key = (det, report.camera)
         if key not in self.scores:
             self.scores[key] = Score(*score_window(det))
-        points, splits = self._truth[det]
-        local = np.split(to_local(points, east, north, heading), splits)  # one transform, not one a line
-        self.scores[key].add([from_line_fit(f) for f in report.fits], local)
+        points, lengths = self._truth[det]
+        local = to_local(points, east, north, heading)  # one transform for all lines
+        self.scores[key].add_stacked([from_line_fit(f) for f in report.fits], local, lengths)
 
     def summary(self) -> dict[str, dict]:
         return {f"{det}@{cam}": s.summary() for (det, cam), s in sorted(self.scores.items())}

@@ -61,13 +61,11 @@ class SimWorld(Module):
         if self.params.score_detectors:
             from hal.sim.detector_score import LiveScores
 
-            self.detectors = LiveScores(self.world, ground)
+            self.detectors = LiveScores(self.world, ground, self.poses)  # the same list, growing
             self.on("dex/detect/*/lines", self._on_lines)
 
     def _on_pose(self, pose: TruePose) -> None:
         self.poses.append(pose)
-        if self.detectors is not None:
-            self.detectors.add_pose(pose)
         now = time.monotonic()
         if now - self._last_lanes >= 0.1:  # 10 Hz, the registry's rate for dex/truth/lanes
             self._last_lanes = now

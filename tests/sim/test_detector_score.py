@@ -42,7 +42,7 @@ def test_live_scores_find_a_true_line_and_count_a_false_one(shared_data) -> None
     local = to_local(right, east, north, heading)
     near = local[(local[:, 1] > 4) & (local[:, 1] < 21) & (np.abs(local[:, 0]) < 5)]  # not the loop's far side
     a, b, c = np.polyfit(near[:, 1], near[:, 0], 2)
-    scores = LiveScores(world, None)
+    scores = LiveScores(world, None, [])
     scores.add(_report([(a, b, c), (a, b, c + 2.0)]), float(east), float(north), heading)
     scores.add(_report([(a, b, c + 0.1)], camera="front_right"), float(east), float(north), heading)
     s = scores.summary()
