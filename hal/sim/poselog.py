@@ -6,8 +6,9 @@ the message's SCHEMA) and a plain JSON list of poses. `read_true_poses` takes ei
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TypeVar
 
 from mcap.reader import make_reader
 from mcap.writer import Writer
@@ -16,6 +17,7 @@ from topics.codec import DecodeError, decode, encode
 from topics.messages import LineReport, Message, TruePose
 
 TRUTH_TOPIC = "dex/truth/pose"
+M = TypeVar("M", bound=Message)
 
 
 class LogError(ValueError):
@@ -55,22 +57,36 @@ def read_true_poses(path: Path, topic: str = TRUTH_TOPIC) -> list[TruePose]:
             return [TruePose.model_validate(d) for d in json.loads(path.read_text())]
         except (ValueError, TypeError) as exc:
             raise LogError(f"{path}: not a JSON list of TruePose objects ({str(exc).splitlines()[0]})") from None
-    out: list[TruePose] = []
-    bad = 0
-    try:
-        with open(path, "rb") as f:
-            for _schema, channel, message in make_reader(f).iter_messages(topics=[topic]):
-                try:
-                    out.append(decode(TruePose, message.data))
-                except DecodeError:
-                    bad += 1
-                del channel
-    except Exception as exc:  # the mcap reader raises several types on a damaged file
-        if not out:
-            raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    out, bad = _decoded(path, TruePose, lambda t: t == topic)
     if not out:
         raise LogError(f"{path}: no {topic} messages" + (f" ({bad} could not be decoded)" if bad else ""))
     return out
+
+
+def _decoded(path: Path, model: type[M], wanted: Callable[[str], bool]) -> tuple[list[M], int]:
+    """The `model` messages of the MCAP file's topics that `wanted` accepts, in log order, and
+    how many did not decode. A damaged file gives what was read before the damage; LogError
+    if nothing could be read."""
+    out: list[M] = []
+    bad = 0
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()  # None for a file cut short: then read it all
+            if summary is None:
+                messages = (m for m in reader.iter_messages() if wanted(m[1].topic))
+            else:
+                topics = [ch.topic for ch in summary.channels.values() if wanted(ch.topic)]
+                messages = reader.iter_messages(topics=topics) if topics else iter(())
+            for _schema, _channel, message in messages:
+                try:
+                    out.append(decode(model, message.data))
+                except DecodeError:
+                    bad += 1
+    except Exception as exc:  # the mcap reader raises several types on a damaged file
+        if not out:
+            raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    return out, bad
 
 
 def read_line_reports(path: Path) -> list[LineReport]:
@@ -79,16 +95,4 @@ def read_line_reports(path: Path) -> list[LineReport]:
     path = Path(path)
     if path.suffix.lower() == ".json":
         return []
-    out: list[LineReport] = []
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        topics = [ch.topic for ch in reader.get_summary().channels.values()
-                  if ch.topic.startswith("dex/detect/") and ch.topic.endswith("/lines")]
-        if not topics:
-            return out
-        for _schema, _channel, message in reader.iter_messages(topics=topics):
-            try:
-                out.append(decode(LineReport, message.data))
-            except DecodeError:
-                pass
-    return out
+    return _decoded(path, LineReport, lambda t: t.startswith("dex/detect/") and t.endswith("/lines"))[0]
