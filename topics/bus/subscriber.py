@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import collections
 import threading
+import time
 from collections.abc import AsyncIterator, Callable
 from typing import Generic, TypeVar
 
@@ -68,10 +69,13 @@ class Subscriber(Generic[M]):
         self._waiter: asyncio.Future[None] | None = None
         self._loop = loop
         self._closed = False
+        self._arrived: float | None = None  # time.monotonic() of the newest message
         self._sub = declare_decoding(session, key, model, self._deliver)
 
     def _deliver(self, key: str, msg: M) -> None:
+        now = time.monotonic()
         with self._lock:
+            self._arrived = now
             if len(self._q) >= self._maxlen:
                 self._q.popleft()
                 self.dropped += 1
@@ -81,14 +85,27 @@ class Subscriber(Generic[M]):
         if waiter is not None and self._loop is not None:
             self._loop.call_soon_threadsafe(_wake, waiter)
 
+    @property
+    def age(self) -> float | None:
+        """Seconds since the newest message arrived here, or None if none ever did."""
+        arrived = self._arrived
+        return None if arrived is None else time.monotonic() - arrived
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
     def try_next(self) -> M | None:
         with self._lock:
             return self._q.popleft()[1] if self._q else None
 
     async def next_with_key(self, timeout: float | None = None) -> tuple[str, M] | None:
-        """The next (key, message), or None after `timeout` seconds."""
-        if self._loop is None:
-            self._loop = asyncio.get_running_loop()
+        """The next (key, message), or None after `timeout` seconds or once closed (`closed`
+        tells which)."""
+        loop = self._loop
+        if loop is None:
+            loop = self._loop = asyncio.get_running_loop()
+        deadline = None if timeout is None else loop.time() + timeout
         waited = False
         while True:
             with self._lock:
@@ -96,7 +113,9 @@ class Subscriber(Generic[M]):
                 if got is None:
                     if self._closed:
                         return None
-                    fut = self._loop.create_future()
+                    if deadline is not None and loop.time() >= deadline:
+                        return None
+                    fut = loop.create_future()
                     self._waiter = fut
             if got is not None:
                 if not waited:
@@ -106,11 +125,15 @@ class Subscriber(Generic[M]):
                     # kills the module. (After a wait the loop has run them already.)
                     await asyncio.sleep(0)
                 return got
+            # The timeout wakes the same future a message does. Not asyncio.wait_for: on 3.11 it
+            # swallows a cancellation that comes with a message in the same loop iteration, and
+            # the module's shutdown then waits for ever on a task that will not end.
+            timer = loop.call_at(deadline, _wake, fut) if deadline is not None else None
             try:
-                await asyncio.wait_for(fut, timeout)
-            except TimeoutError:
-                return None
+                await fut
             finally:
+                if timer is not None:
+                    timer.cancel()
                 with self._lock:
                     self._waiter = None
             waited = True
