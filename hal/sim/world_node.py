@@ -62,7 +62,8 @@ class SimWorld(Module):
             from hal.sim.detector_score import LiveScores
 
             self.detectors = LiveScores(self.world, ground, self.poses)  # the same list, growing
-            self.on("dex/detect/*/lines", self._on_lines)
+            # Optional: a session may run no detectors (manifests/sim.yaml).
+            self.on("dex/detect/*/lines", self._on_lines, optional=True)
 
     def _on_pose(self, pose: TruePose) -> None:
         self.poses.append(pose)

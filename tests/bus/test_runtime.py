@@ -12,7 +12,7 @@ import time
 
 from tests.conftest import REPO, wait_until
 from topics.bus import ENV_BUS, BusConfig
-from topics.messages import ModuleState, RoadContext
+from topics.messages import LineReport, ModuleState, RoadContext
 from topics.runtime import alive_key
 
 
@@ -76,6 +76,67 @@ def test_a_stale_optional_input_is_listed_but_does_not_degrade(hub) -> None:
         assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
         st = status.get()
         assert st.state == ModuleState.RUNNING and st.stale_inputs == ["dex/tracker/context"], st
+    finally:
+        proc.kill()
+        proc.wait(timeout=5)
+
+
+def start_relay(ep: str, *extra: str) -> subprocess.Popen[str]:
+    env = dict(os.environ)
+    env[ENV_BUS] = BusConfig(connect=[ep]).to_json()
+    return subprocess.Popen(
+        [sys.executable, "-m", "topics.runtime", "tests.bus.sample_modules:Relay", *extra],
+        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )
+
+
+def test_a_handler_input_times_out_like_a_latest_value_input(hub) -> None:
+    """`Module.on`: while its topic is silent for longer than the read timeout (the registry's
+    0.3 s for line reports) the input is stale, each timeout is counted, and the module is
+    DEGRADED; it recovers when messages come back. A control topic (timeout 0) is never stale."""
+    bus, ep = hub
+    status = bus.latest("dex/status/relay", timeout=5.0)
+    relayed = bus.latest("dex/detect/relay/lines", timeout=1.0)
+    pub = bus.publisher("dex/detect/ticker/lines")
+    key = "dex/detect/ticker/lines"
+    feeding = threading.Event()
+    done = threading.Event()
+
+    def feed() -> None:
+        while not done.is_set():
+            if feeding.is_set():
+                pub.put(LineReport(stamp=time.time_ns(), source="test", fits=[]))
+            time.sleep(0.05)
+
+    threading.Thread(target=feed, daemon=True).start()
+    proc = start_relay(ep, "--name", "relay")
+    try:
+        assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
+        st = status.get()
+        assert st.state == ModuleState.DEGRADED and st.stale_inputs == [key], st  # nothing yet
+        feeding.set()
+        assert wait_until(lambda: relayed.get() is not None, 10), "the handler never ran"
+        assert wait_until(lambda: (s := status.get()).state == ModuleState.RUNNING and not s.stale_inputs, 5)
+        before = status.get().timeouts.get(key, 0)
+        feeding.clear()
+        assert wait_until(lambda: (s := status.get()).state == ModuleState.DEGRADED and s.stale_inputs == [key]
+                          and s.timeouts.get(key, 0) > before, 5), status.get()
+        feeding.set()
+        assert wait_until(lambda: (s := status.get()).state == ModuleState.RUNNING and not s.stale_inputs, 5)
+    finally:
+        done.set()
+        proc.kill()
+        proc.wait(timeout=5)
+
+
+def test_a_stale_optional_handler_input_does_not_degrade(hub) -> None:
+    bus, ep = hub
+    status = bus.latest("dex/status/relay_opt", timeout=5.0)
+    proc = start_relay(ep, "--name", "relay_opt", "--params", json.dumps({"optional": True}))
+    try:
+        assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
+        st = status.get()
+        assert st.state == ModuleState.RUNNING and st.stale_inputs == ["dex/detect/ticker/lines"], st
     finally:
         proc.kill()
         proc.wait(timeout=5)

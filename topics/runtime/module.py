@@ -31,6 +31,7 @@ from topics.bus import STATS, Bus, LatestReader, Publisher
 from topics.clock import Clock
 from topics.messages import Clock as ClockMsg
 from topics.messages import ModuleState, ModuleStatus
+from topics.runtime.event_input import EventInput
 from topics.runtime.status import CpuMeter, rss_mb
 
 log = logging.getLogger("topics.runtime")
@@ -94,7 +95,7 @@ class Module:
         self.errors = 0
         self.stopping = threading.Event()  # for threads started with spawn_thread
         self._outputs: list[Publisher] = []
-        self._inputs: list[LatestReader[Any]] = []
+        self._inputs: list[LatestReader[Any] | EventInput] = []
         self._optional: set[int] = set()  # id() of inputs whose staleness does not degrade
         self._tasks: list[asyncio.Task[Any]] = []
         self._threads: list[threading.Thread] = []
@@ -111,24 +112,43 @@ class Module:
         self._outputs.append(pub)
         return pub
 
+    def _timeout(self, key: str, real: str, timeout: float | None) -> float:
+        """An input's read timeout: the manifest's `timeouts`, else `timeout`, else the
+        registry's default for the topic."""
+        t = self.timeouts.get(key, self.timeouts.get(real, timeout))
+        return registry.lookup(key).timeout_s if t is None else t
+
+    def _watch(self, inp: LatestReader[Any] | EventInput, optional: bool) -> None:
+        self._inputs.append(inp)
+        if optional:
+            self._optional.add(id(inp))
+
     def input(self, key: str, timeout: float | None = None, optional: bool = False) -> LatestReader[Any]:
         """The latest-value reader of `key`. A stale input makes the module DEGRADED unless it
         is `optional` (one the module works without, e.g. the detectors' road context); either
         way it is listed in the status's `stale_inputs`."""
         real = self.key(key)
-        t = self.timeouts.get(key, self.timeouts.get(real, timeout))
-        reader = self._bus.latest(real, t, registry.lookup(key).model)
-        self._inputs.append(reader)
-        if optional:
-            self._optional.add(id(reader))
+        reader = self._bus.latest(real, self._timeout(key, real, timeout), registry.lookup(key).model)
+        self._watch(reader, optional)
         return reader
 
-    def on(self, key: str, handler: Callable[[Any], Any], maxlen: int | None = None) -> None:
-        sub = self._bus.subscriber(self.key(key), registry.lookup(key).model, maxlen)
+    def on(self, key: str, handler: Callable[[Any], Any], maxlen: int | None = None,
+           timeout: float | None = None, optional: bool = False) -> None:
+        """Call `handler(msg)` for each message of `key`, in order (`maxlen` bounds the queue;
+        frames keep only the newest). The wait has the input's read timeout, as for `input`:
+        while none arrives for longer, the input is stale and each timeout is counted. Topics
+        whose registry timeout is 0 (control events) have none unless `timeout` gives one."""
+        real = self.key(key)
+        sub = self._bus.subscriber(real, registry.lookup(key).model, maxlen)
+        t = self._timeout(key, real, timeout)
+        watched = EventInput(real, t, sub) if t > 0 else None
+        if watched is not None:
+            self._watch(watched, optional)
+        nxt = watched.next if watched is not None else sub.next
 
         async def pump() -> None:
             while True:
-                msg = await sub.next()
+                msg = await nxt()
                 if msg is None:
                     return
                 await self._call(handler, msg)
