@@ -194,8 +194,12 @@ class Zygote:
         if self._dead or self._sock is None:
             return False
         try:
-            ok = await asyncio.wait_for(asyncio.shield(self._ready), 30)
-            return ok and await asyncio.wait_for(asyncio.shield(self._preloaded), 60)
+            async with asyncio.timeout(30):
+                ok = await asyncio.shield(self._ready)
+            if not ok:
+                return False
+            async with asyncio.timeout(60):
+                return await asyncio.shield(self._preloaded)
         except TimeoutError:
             return False
 
@@ -242,7 +246,8 @@ class Zygote:
         finally:
             os.close(w)
         try:
-            pid = await asyncio.wait_for(fut, 10)
+            async with asyncio.timeout(10):
+                pid = await fut
         except BaseException:
             os.close(r)
             raise

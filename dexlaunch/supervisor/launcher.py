@@ -221,7 +221,8 @@ class Launcher:
         if self._display is not None:
             helpers.append(asyncio.ensure_future(self._display(self.slots)))
         try:
-            await asyncio.wait_for(self._stop.wait(), duration)
+            async with asyncio.timeout(duration):
+                await self._stop.wait()
         except TimeoutError:
             self.emit(None, f"duration {duration:g} s reached")
         await self.shutdown(tasks)

@@ -201,7 +201,8 @@ class Slot:
             return
         self.terminate()
         try:
-            await asyncio.wait_for(asyncio.shield(proc.wait()), grace_s)
+            async with asyncio.timeout(grace_s):
+                await asyncio.shield(proc.wait())
         except TimeoutError:
             self.emit(self, f"did not stop within {grace_s:g} s: SIGKILL")
             self.ever_failed = True
@@ -228,7 +229,8 @@ class Slot:
 
     async def _wait_wake(self, timeout: float | None = None) -> None:
         try:
-            await asyncio.wait_for(self.wake.wait(), timeout)
+            async with asyncio.timeout(timeout):
+                await self.wake.wait()
         except TimeoutError:
             pass
         self.wake.clear()

@@ -245,7 +245,8 @@ class VehicleControllerProcess:
             if delay < 0:
                 nxt, delay = time.monotonic(), 0.0
             try:
-                await asyncio.wait_for(stop.wait(), delay)
+                async with asyncio.timeout(delay):
+                    await stop.wait()
             except TimeoutError:
                 pass
 

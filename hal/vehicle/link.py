@@ -170,7 +170,8 @@ class Link:
 
     async def recv(self, timeout: float) -> Received | None:
         try:
-            return await asyncio.wait_for(self._queue.get(), timeout)
+            async with asyncio.timeout(timeout):
+                return await self._queue.get()
         except TimeoutError:
             return None
 

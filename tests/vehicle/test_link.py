@@ -119,3 +119,25 @@ def test_receiver_sequence_rules() -> None:
     assert feed(2, 1.7) and feed(1, 1.8 + 2.0)
     assert feed(10**6, 3.9) and feed(5, 4.0)  # a jump back of >= 1024: a restart too
     assert rx.stats.lost == 2 + (10**6 - 2) and rx.stats.dropped["stale"] == 3
+
+
+def test_recv_cancelled_as_a_datagram_arrives_is_cancelled() -> None:
+    """A datagram and a cancel in one loop iteration (a shutdown while the controller streams):
+    asyncio.wait_for on Python 3.11 returned the datagram and swallowed the cancel, so the
+    caller's loop went on; recv must raise CancelledError."""
+    from hal.vehicle.link import Received
+
+    async def main() -> None:
+        link = Link(("127.0.0.1", 0), None, [], [p.MsgType.STATE])
+        await link.open()
+        try:
+            task = asyncio.ensure_future(link.recv(5.0))
+            await asyncio.sleep(0.05)  # recv now waits on its queue
+            link._queue.put_nowait(Received(p.MsgType.STATE, 1, None, ("127.0.0.1", 9)))
+            task.cancel()
+            with pytest.raises(asyncio.CancelledError):
+                await task
+        finally:
+            link.close()
+
+    asyncio.run(main())
