@@ -10,17 +10,20 @@ import sys
 import threading
 import time
 
+import pytest
+
 from tests.conftest import REPO, wait_until
 from topics.bus import ENV_BUS, BusConfig
 from topics.messages import LineReport, ModuleState, RoadContext
 from topics.runtime import alive_key
 
 
-def start_module(ep: str, *extra: str) -> subprocess.Popen[str]:
+def start_module(ep: str, *extra: str, entry: str = "Ticker") -> subprocess.Popen[str]:
+    """A module of tests/bus/sample_modules.py as a real process on the hub."""
     env = dict(os.environ)
     env[ENV_BUS] = BusConfig(connect=[ep]).to_json()
     return subprocess.Popen(
-        [sys.executable, "-m", "topics.runtime", "tests.bus.sample_modules:Ticker", *extra],
+        [sys.executable, "-m", "topics.runtime", f"tests.bus.sample_modules:{entry}", *extra],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )
 
@@ -68,26 +71,23 @@ def test_module_process_status_liveliness_and_sigterm(hub) -> None:
             proc.wait(timeout=5)
 
 
-def test_a_stale_optional_input_is_listed_but_does_not_degrade(hub) -> None:
+@pytest.mark.parametrize(("entry", "params", "key"), [
+    ("Ticker", {"context_optional": True}, "dex/tracker/context"),  # Module.input
+    ("Relay", {"optional": True}, "dex/detect/ticker/lines"),  # Module.on
+])
+def test_a_stale_optional_input_is_listed_but_does_not_degrade(hub, entry: str, params: dict,
+                                                               key: str) -> None:
     bus, ep = hub
-    status = bus.latest("dex/status/opt", timeout=5.0)
-    proc = start_module(ep, "--name", "opt", "--params", json.dumps({"context_optional": True}))
+    name = f"opt_{entry.lower()}"
+    status = bus.latest(f"dex/status/{name}", timeout=5.0)
+    proc = start_module(ep, "--name", name, "--params", json.dumps(params), entry=entry)
     try:
         assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
         st = status.get()
-        assert st.state == ModuleState.RUNNING and st.stale_inputs == ["dex/tracker/context"], st
+        assert st.state == ModuleState.RUNNING and st.stale_inputs == [key], st
     finally:
         proc.kill()
         proc.wait(timeout=5)
-
-
-def start_relay(ep: str, *extra: str) -> subprocess.Popen[str]:
-    env = dict(os.environ)
-    env[ENV_BUS] = BusConfig(connect=[ep]).to_json()
-    return subprocess.Popen(
-        [sys.executable, "-m", "topics.runtime", "tests.bus.sample_modules:Relay", *extra],
-        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )
 
 
 def test_a_handler_input_times_out_like_a_latest_value_input(hub) -> None:
@@ -109,7 +109,7 @@ def test_a_handler_input_times_out_like_a_latest_value_input(hub) -> None:
             time.sleep(0.05)
 
     threading.Thread(target=feed, daemon=True).start()
-    proc = start_relay(ep, "--name", "relay")
+    proc = start_module(ep, "--name", "relay", entry="Relay")
     try:
         assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
         st = status.get()
@@ -125,19 +125,6 @@ def test_a_handler_input_times_out_like_a_latest_value_input(hub) -> None:
         assert wait_until(lambda: (s := status.get()).state == ModuleState.RUNNING and not s.stale_inputs, 5)
     finally:
         done.set()
-        proc.kill()
-        proc.wait(timeout=5)
-
-
-def test_a_stale_optional_handler_input_does_not_degrade(hub) -> None:
-    bus, ep = hub
-    status = bus.latest("dex/status/relay_opt", timeout=5.0)
-    proc = start_relay(ep, "--name", "relay_opt", "--params", json.dumps({"optional": True}))
-    try:
-        assert wait_until(lambda: status.get() is not None, 15), "no status from the module"
-        st = status.get()
-        assert st.state == ModuleState.RUNNING and st.stale_inputs == ["dex/detect/ticker/lines"], st
-    finally:
         proc.kill()
         proc.wait(timeout=5)
 
