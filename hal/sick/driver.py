@@ -363,7 +363,11 @@ class SickDriver:
             try:
                 self._transact(cmd.on_request_mode(self.config.address), rep.MODE_SWITCHED,
                                timeout=self.config.mode_timeout_s, retries=1)
-            except (SickError, serial.SerialException, OSError) as exc:
+            except (serial.SerialException, OSError) as exc:
+                # The port itself is gone (unplugged; in simulation the emulator stopped first
+                # at the session's end): nothing is left to stop, so no warning on every shutdown.
+                log.info("LMS link gone before its stream could be stopped: %s", exc)
+            except SickError as exc:  # the laser is there but did not leave streaming mode
                 log.warning("could not stop the LMS stream: %s", exc)
         self.link.close()
         self.link = None

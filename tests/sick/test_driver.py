@@ -236,3 +236,19 @@ def test_a_missing_laser_is_reported_once_not_every_retry(tmp_path: Path, caplog
         if proc is not None:
             _end(proc)
     assert not th.is_alive()
+
+
+def test_close_after_the_laser_is_gone_is_not_a_warning(tmp_path: Path,
+                                                        caplog: pytest.LogCaptureFixture) -> None:
+    """The end of a simulated session: the emulator stops before the driver, so the driver's
+    stop command meets a closed port. Nothing is left to stop: an info line, not a warning."""
+    caplog.set_level("INFO", logger="hal.sick")
+    with Emulator(tmp_path / "lms") as emu:
+        drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=500000))
+        drv.connect()
+        assert len(_collect(drv, 0.3)) > 5 and emu.device.operating_mode != 0x25
+    drv.close()
+    msgs = [(r.levelname, r.getMessage()) for r in caplog.records if "stream" in r.getMessage()]
+    assert any(lvl == "INFO" and "gone" in m for lvl, m in msgs), msgs
+    assert not any(lvl == "WARNING" for lvl, _ in msgs), msgs
+    assert drv.link is None and drv.state == "disconnected"
