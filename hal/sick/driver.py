@@ -63,6 +63,10 @@ class DriverConfig:
     retries: int = 3
     reconnect_s: float = 0.5
     stall_s: float = 1.5  # streaming, but no scan for this long: initialise again
+    # A laser that has not answered yet may still be coming up (powered with the vehicle; in
+    # simulation its emulator starts beside the driver): for this long after `run` starts,
+    # until the first connection, a failure is an info line; a warning only after it.
+    appear_s: float = 10.0
 
     def __post_init__(self) -> None:
         if self.baud not in BAUDS:
@@ -114,6 +118,8 @@ class SickDriver:
         self._last_index: int | None = None
         self._last_scan_at = 0.0
         self._backlog: list[tuple[Telegram, int]] = []  # scans met while awaiting a reply
+        self._quiet_until = 0.0  # before this (monotonic s) a failure is still "not up yet"
+        self._warned = False  # whether the current failure reason was logged as a warning
 
     @property
     def connected(self) -> bool:
@@ -248,6 +254,7 @@ class SickDriver:
         self.state = "streaming"
         self.stats.connects += 1
         self.stats.last_error = ""  # the next failure is news again
+        self._quiet_until = 0.0  # from now on a loss is a warning at once
         log.info("streaming from %s (%s) at %d Bd", cfg.port, self.device_type, cfg.baud)
 
     def _write_config(self, wanted: LmsConfig) -> None:
@@ -323,6 +330,8 @@ class SickDriver:
     def run(self, stop: threading.Event, on_scan: Callable[[ScanEvent], None]) -> None:
         """Stream until `stop` is set, reconnecting whenever the port or the device goes away.
         Never raises for device or port trouble."""
+        if self.stats.connects == 0:
+            self._quiet_until = time.monotonic() + self.config.appear_s
         while not stop.is_set():
             try:
                 if not self.connected:
@@ -349,8 +358,15 @@ class SickDriver:
         # (the camera pump does the same); the count is in the stats.
         self.stats.failures += 1
         reason = str(exc)
-        if reason != self.stats.last_error:
+        news = reason != self.stats.last_error
+        if time.monotonic() < self._quiet_until:
+            if news:
+                log.info("waiting for the LMS on %s: %s; retrying every %g s", self.config.port, reason,
+                         self.config.reconnect_s)
+                self._warned = False
+        elif news or not self._warned:  # news, or the wait for a first answer is over
             log.warning("LMS on %s: %s; retrying every %g s", self.config.port, reason, self.config.reconnect_s)
+            self._warned = True
         self.stats.last_error = reason
         self.close(quiet=True)
         self.state = "disconnected"

@@ -206,17 +206,27 @@ def test_power_cycle_mid_stream_is_survived(tmp_path: Path) -> None:
 
 def test_a_missing_laser_is_reported_once_not_every_retry(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     link = tmp_path / "lms"
-    drv = SickDriver(DriverConfig(port=str(link), baud=500000, reconnect_s=0.02))
+    drv = SickDriver(DriverConfig(port=str(link), baud=500000, reconnect_s=0.02, appear_s=0.5))
     stop = threading.Event()
     th = threading.Thread(target=drv.run, args=(stop, lambda ev: None), daemon=True)
-    caplog.set_level("WARNING", logger="hal.sick")
+    caplog.set_level("INFO", logger="hal.sick")
+    t0 = time.time()  # the clock of LogRecord.created
     th.start()
     proc = None
     try:
-        _wait(lambda: drv.stats.failures >= 10, 10, "ten failed connects to a missing port")
-        missing = [r for r in caplog.records if str(link) in r.getMessage()]
-        assert len(missing) == 1, [r.getMessage() for r in missing]
-        assert "retrying every 0.02 s" in missing[0].getMessage()
+        def reported() -> list:
+            return [r for r in caplog.records if str(link) in r.getMessage()]
+
+        _wait(lambda: any(r.levelname == "WARNING" for r in reported()), 10, "the missing laser's warning")
+        n = drv.stats.failures
+        _wait(lambda: drv.stats.failures >= n + 10, 10, "ten more failed connects")
+        # While it may still be coming up (appear_s) one info line; after it one warning; and
+        # none for each of the retries.
+        recs = reported()
+        assert [r.levelname for r in recs] == ["INFO", "WARNING"], [r.getMessage() for r in recs]
+        assert "waiting for the LMS" in recs[0].getMessage()
+        assert recs[1].created - t0 >= 0.5
+        assert "retrying every 0.02 s" in recs[1].getMessage()
         proc = _start_emulator(link)
         _wait(lambda: drv.connected, 20, "streaming once the laser appears")
         assert drv.stats.last_error == ""
