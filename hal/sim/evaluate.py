@@ -51,26 +51,33 @@ class Score:
 
 def track_route(route: RoutePath, en: NDArray[np.float64], s0: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(s along, lateral + right) of each point, searched near the previous progress (from
-    `s0`) so a route that loops or crosses itself is followed in order."""
+    `s0`) so a route that loops or crosses itself is followed in order.
+
+    Only the segments that start within the search window are measured (the whole route when
+    none does): an 80 s drive at 50 Hz took 0.5 s of the world node's event loop measuring all
+    2000 segments for each pose, long enough on a loaded machine to stop its heartbeat."""
     pts = route.curve.points
     a, b = pts[:-1], pts[1:]
     ab = b - a
     seg_len = np.maximum(np.linalg.norm(ab, axis=1), 1e-12)
-    s_a = route.curve.s[:-1]
+    s_a = route.curve.s[:-1]  # ascending
     out_s = np.empty(len(en))
     out_l = np.empty(len(en))
     hint = s0
     for k, q in enumerate(en):
-        ok = (s_a >= hint - SEARCH_BACK) & (s_a <= hint + SEARCH_AHEAD)
-        if not ok.any():
-            ok[:] = True
-        t = np.clip(np.einsum("ij,ij->i", q - a, ab) / seg_len**2, 0.0, 1.0)
-        foot = a + t[:, None] * ab
-        d2 = np.where(ok, np.einsum("ij,ij->i", foot - q, foot - q), np.inf)
-        i = int(np.argmin(d2))
+        lo = int(np.searchsorted(s_a, hint - SEARCH_BACK, "left"))
+        hi = int(np.searchsorted(s_a, hint + SEARCH_AHEAD, "right"))
+        if lo >= hi:
+            lo, hi = 0, len(s_a)
+        aw, abw, lw = a[lo:hi], ab[lo:hi], seg_len[lo:hi]
+        t = np.clip(np.einsum("ij,ij->i", q - aw, abw) / lw**2, 0.0, 1.0)
+        foot = aw + t[:, None] * abw
+        d2 = np.einsum("ij,ij->i", foot - q, foot - q)
+        j = int(np.argmin(d2))
+        i = lo + j
         u = ab[i] / seg_len[i]
-        rel = q - foot[i]
-        out_s[k] = s_a[i] + t[i] * seg_len[i]
+        rel = q - foot[j]
+        out_s[k] = s_a[i] + t[j] * seg_len[i]
         out_l[k] = u[1] * rel[0] - u[0] * rel[1]
         hint = out_s[k]
     return out_s, out_l

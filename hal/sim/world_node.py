@@ -12,6 +12,7 @@ as the offline drives score them), and the scorecard gets a line per detector.
 
 from __future__ import annotations
 
+import asyncio
 import json
 import time
 from pathlib import Path
@@ -38,8 +39,6 @@ class SimWorld(Module):
     Params = SimWorldParams
 
     async def setup(self) -> None:
-        import asyncio
-
         from hal.sim.ground_cache import load_ground
         from hal.sim.scenario import load_scenario
         from hal.sim.truth_lanes import TrueLaneTracker
@@ -79,21 +78,24 @@ class SimWorld(Module):
 
     async def _check(self) -> None:
         if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:
-            self._score()
+            self.scored = True  # from here on reports are not scored
+            # In a thread: scoring an 80 s drive takes a second or more of CPU, and on a loaded
+            # machine the event loop then missed its heartbeats until the watchdog killed the
+            # node before it printed the scorecard.
+            await asyncio.to_thread(self._score, list(self.poses))
             if self.params.exit_when_scored:
                 self.request_stop()
 
-    def _score(self) -> None:
+    def _score(self, poses: list[TruePose]) -> None:
         import cv2
 
         from hal.sim.evaluate import score_poses
         from hal.sim.plot import plot_score
 
-        self.scored = True
-        if not self.poses:
+        if not poses:
             print(json.dumps({"scorecard": None, "reason": "no dex/truth/pose received"}), flush=True)
             return
-        score = score_poses(self.world, self.poses)
+        score = score_poses(self.world, poses)
         out = Path(self.params.out_dir)
         out.mkdir(parents=True, exist_ok=True)
         name = self.world.scenario.name
@@ -111,7 +113,8 @@ class SimWorld(Module):
 
     async def teardown(self) -> None:
         if not self.scored:
-            self._score()
+            self.scored = True
+            await asyncio.to_thread(self._score, list(self.poses))
 
 
 def scorecard_text(card: dict) -> str:

@@ -90,3 +90,44 @@ def test_bad_logs_are_reported(tmp_path: Path) -> None:
                         str(REPO / "scenarios" / "plumbrook.yaml")], capture_output=True, text=True,
                        timeout=60, cwd=REPO)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "junk.mcap" in r.stderr
+
+
+def _track_route_everywhere(route, en: np.ndarray, s0: float) -> tuple[np.ndarray, np.ndarray]:
+    """The reference: every segment measured for every point, those outside the window masked."""
+    from hal.sim.evaluate import SEARCH_AHEAD, SEARCH_BACK
+
+    a, ab = route.curve.points[:-1], np.diff(route.curve.points, axis=0)
+    seg = np.maximum(np.linalg.norm(ab, axis=1), 1e-12)
+    s_a = route.curve.s[:-1]
+    out_s, out_l, hint = [], [], s0
+    for q in en:
+        ok = (s_a >= hint - SEARCH_BACK) & (s_a <= hint + SEARCH_AHEAD)
+        ok = ok if ok.any() else np.ones_like(ok)
+        t = np.clip(np.einsum("ij,ij->i", q - a, ab) / seg**2, 0.0, 1.0)
+        foot = a + t[:, None] * ab
+        i = int(np.argmin(np.where(ok, ((foot - q) ** 2).sum(axis=1), np.inf)))
+        u, rel = ab[i] / seg[i], q - foot[i]
+        hint = s_a[i] + t[i] * seg[i]
+        out_s.append(hint)
+        out_l.append(u[1] * rel[0] - u[0] * rel[1])
+    return np.array(out_s), np.array(out_l)
+
+
+def test_track_route_measures_only_the_window_with_the_same_result(shared_data: Path) -> None:
+    """The windowed search (a few segments a point) against the reference (every segment), on
+    the real SwRI route that loops twice, with points off the road and a jump the window misses."""
+    from hal.sim.evaluate import track_route
+    from hal.sim.runner import run_lockstep
+    from hal.sim.scenario import load_scenario
+    from hal.sim.world import World
+
+    world = World(load_scenario(REPO / "scenarios" / "plumbrook.yaml"))  # its RNDF is in shared_data
+    poses = run_lockstep(world, duration=40.0).poses
+    en = world.frame.to_en(np.array([p.latitude for p in poses]), np.array([p.longitude for p in poses]))
+    en = np.asarray(en).reshape(-1, 2)
+    en[::37] += 4.0  # some points well off the lane
+    en[len(en) // 2] += 500.0  # one far from anything: the window holds no nearer segment
+    got = track_route(world.route, en, world.scenario.start.s)
+    want = _track_route_everywhere(world.route, en, world.scenario.start.s)
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], want[1])
