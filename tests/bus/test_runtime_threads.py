@@ -1,4 +1,5 @@
-"""Zenoh's runtime in a module process: one tokio worker unless ZENOH_RUNTIME says otherwise."""
+"""Zenoh's runtime in a module process: two threads (rx, and app for the rest) unless
+ZENOH_RUNTIME says otherwise (topics/bus/config.py RUNTIME)."""
 
 from __future__ import annotations
 
@@ -51,10 +52,11 @@ def zenoh_threads_of_module(hub, name: str, runtime: str | None, want: str) -> l
         sub.undeclare()
 
 
-def test_module_runs_zenoh_on_one_worker_by_default(hub) -> None:
-    names = zenoh_threads_of_module(hub, "onew", None, "app-0")
+def test_module_runs_zenoh_on_rx_and_one_worker_by_default(hub) -> None:
+    names = zenoh_threads_of_module(hub, "onew", None, "rx-0")
     # app-1.. are tokio's blocking-pool threads (block_in_place), named like its workers.
-    assert "app-0" in names and all(n.startswith("app-") for n in names), names
+    assert "app-0" in names and "rx-0" in names, names
+    assert all(n.startswith(("app-", "rx-")) for n in names), names  # tx, acc, net on app
 
 
 def test_a_given_zenoh_runtime_is_kept(hub) -> None:

@@ -1,5 +1,5 @@
-"""The launcher runs each module's Zenoh on one tokio worker unless the module's `env` says
-otherwise; forked modules read `ZENOH_RUNTIME` when their session opens, after the fork."""
+"""The launcher runs each module's Zenoh on two threads (rx, and app for the rest) unless the
+module's `env` says otherwise; forked modules read `ZENOH_RUNTIME` when their session opens, after the fork."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def zenoh_threads(pid: int) -> set[str]:
     return names
 
 
-def test_one_worker_unless_a_module_sets_its_own(tmp_path: Path) -> None:
+def test_our_runtime_unless_a_module_sets_its_own(tmp_path: Path) -> None:
     ep = f"tcp/127.0.0.1:{free_port()}"
     man = write_manifest(tmp_path / "rt.yaml", "rt", [{"name": "pc", "listen": [ep]}], [
         {"name": "one", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc"},
@@ -39,8 +39,8 @@ def test_one_worker_unless_a_module_sets_its_own(tmp_path: Path) -> None:
         one, own = la.started()["one"][0], la.started()["own"][0]
         # Both forked by the zygote (a fresh interpreter would prove nothing about the fork).
         assert b"dexlaunch" in Path(f"/proc/{own}/cmdline").read_bytes()
-        assert wait_until(lambda: "rx" in zenoh_threads(own), 10), zenoh_threads(own)
-        assert zenoh_threads(one) <= {"app"}, zenoh_threads(one)
+        assert wait_until(lambda: "tx" in zenoh_threads(own), 10), zenoh_threads(own)
+        assert zenoh_threads(one) <= {"app", "rx"}, zenoh_threads(one)
         assert la.stop() == 0
     finally:
         la.close()

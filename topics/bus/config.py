@@ -14,8 +14,9 @@ every peer on a host to every other, so that cost grows with the number of modul
   `dexlaunch ps` should (the 2 s lease took 1.5-1.9 s). A link drops only when nothing arrives
   for most of a lease; over loopback TCP a keep-alive is never lost, only late, and 8 busy
   peers on a machine at load 13-16 lost no link in 60 s;
-- Zenoh runs on one tokio worker (`ZENOH_RUNTIME`, below) instead of six threads in five
-  runtimes, so a keep-alive or a frame is one wake-up, not a hand-off between threads.
+- Zenoh runs on two threads (`ZENOH_RUNTIME`, `RUNTIME` below: rx, and one worker for the
+  rest) instead of six threads in five runtimes, so a keep-alive is one wake-up, not a hand-off
+  between threads; rx apart so that a slow subscriber cannot hold up the keep-alives.
 """
 
 from __future__ import annotations
@@ -32,16 +33,23 @@ ENV_BUS = "DEX_BUS"
 
 #: zenoh-runtime reads this (RON) once per process, when the first session starts its runtimes.
 ENV_ZENOH_RUNTIME = "ZENOH_RUNTIME"
-#: All five runtimes (app, acc, tx, rx, net) handed to one worker thread. Measured on 2 cores,
-#: six idle peers each linked to the others: 5.8 -> 4.1 ms CPU/s per idle process (lease 1 s),
-#: 3.6 -> 2.8 ms/s (lease 2 s); wake-ups a second about halved. Python callbacks do not run
-#: on that worker: zenoh-python gives each subscriber a thread of its own (measured: two
-#: subscribers, two callback threads, whether their samples came from one process or two), so
-#: callbacks of different subscribers run concurrently (ours take a lock:
-#: topics/bus/subscriber.py) and one subscriber's samples stay in order.
-ONE_WORKER = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
-              "rx: (handover: app), net: (handover: app))")
-
+#: Zenoh's runtimes on two threads: rx (reading links, delivering samples) on one, and app, acc,
+#: tx and net (keep-alives among them) handed to the other, instead of six threads in five
+#: runtimes. Measured on 2 cores, six idle peers each linked to the others, all on one thread:
+#: 5.8 -> 4.1 ms CPU/s per idle process (lease 1 s), wake-ups a second about halved.
+#: rx has a thread of its own because a subscriber whose callbacks fall behind makes the rx task
+#: wait for room in the callback's channel without yielding, and on a shared thread that held up
+#: the keep-alives too: after one lease (1 s) the link was closed as expired ("RX task failed:
+#: expired after 1000 milliseconds"), and everything sent on it meanwhile was lost silently,
+#: congestion control BLOCK or not. A callback 5 ms slow, 2000 samples from another process:
+#: 2 of 8 runs lost 100-300 samples on one thread, 11 of 11 lost nothing with rx apart
+#: (tests/bus/test_slow_subscriber.py). Python callbacks do not run on these threads:
+#: zenoh-python gives each subscriber a thread of its own (measured: two subscribers, two
+#: callback threads, whether their samples came from one process or two), so callbacks of
+#: different subscribers run concurrently (ours take a lock: topics/bus/subscriber.py) and one
+#: subscriber's samples stay in order.
+RUNTIME = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
+           "rx: (worker_threads: 1), net: (handover: app))")
 
 @dataclass
 class BusConfig:
@@ -92,7 +100,7 @@ class BusConfig:
 
 
 def default_runtime(env: MutableMapping[str, str] | None = None) -> None:
-    """Give this process (or the environment `env` of one to start) ONE_WORKER unless
+    """Give this process (or the environment `env` of one to start) RUNTIME unless
     ZENOH_RUNTIME is already set.
 
     It only takes effect before the process's first session: zenoh-runtime reads the variable
@@ -102,7 +110,7 @@ def default_runtime(env: MutableMapping[str, str] | None = None) -> None:
     """
     env = os.environ if env is None else env
     if not env.get(ENV_ZENOH_RUNTIME):
-        env[ENV_ZENOH_RUNTIME] = ONE_WORKER
+        env[ENV_ZENOH_RUNTIME] = RUNTIME
 
 
 def open_session(config: BusConfig | None = None) -> zenoh.Session:
