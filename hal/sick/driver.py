@@ -343,15 +343,20 @@ class SickDriver:
                         log.exception("scan consumer failed")
                 if self.stalled():
                     raise NoResponse(f"no scan for {self.config.stall_s} s")
-            except (serial.SerialException, OSError, SickError) as exc:
-                self._drop(exc)
-                stop.wait(self.config.reconnect_s)
-            except rep.ReplyError as exc:
-                self._drop(exc)
-                stop.wait(self.config.reconnect_s)
+            except (serial.SerialException, OSError, SickError, rep.ReplyError) as exc:
+                said = self._drop(exc)
+                # Say it after the wait: a loss that a stop follows at once is the session
+                # ending (in simulation the emulator may go first), not news.
+                if stop.wait(self.config.reconnect_s):
+                    if said is not None:
+                        log.info("stopping; the LMS link had gone: %s", exc)
+                elif said is not None:
+                    log.log(*said)
         self.close()
 
-    def _drop(self, exc: BaseException) -> None:
+    def _drop(self, exc: BaseException) -> tuple[int, str, str, str, float] | None:
+        """Close the link after a failure; returns the log record to say about it, if any
+        (`log.log(*it)`), for the caller to say once it knows the session goes on."""
         if self.state == "streaming":
             self.stats.disconnects += 1
         # A missing laser fails every reconnect_s: say so when the reason changes, not each time
@@ -359,17 +364,20 @@ class SickDriver:
         self.stats.failures += 1
         reason = str(exc)
         news = reason != self.stats.last_error
+        said: tuple[int, str, str, str, float] | None = None
         if time.monotonic() < self._quiet_until:
             if news:
-                log.info("waiting for the LMS on %s: %s; retrying every %g s", self.config.port, reason,
-                         self.config.reconnect_s)
+                said = (logging.INFO, "waiting for the LMS on %s: %s; retrying every %g s", self.config.port,
+                        reason, self.config.reconnect_s)
                 self._warned = False
         elif news or not self._warned:  # news, or the wait for a first answer is over
-            log.warning("LMS on %s: %s; retrying every %g s", self.config.port, reason, self.config.reconnect_s)
+            said = (logging.WARNING, "LMS on %s: %s; retrying every %g s", self.config.port, reason,
+                    self.config.reconnect_s)
             self._warned = True
         self.stats.last_error = reason
         self.close(quiet=True)
         self.state = "disconnected"
+        return said
 
     def close(self, quiet: bool = False) -> None:
         """Stop the stream (20h 25h) if streaming, and close the port."""

@@ -262,3 +262,24 @@ def test_close_after_the_laser_is_gone_is_not_a_warning(tmp_path: Path,
     assert any(lvl == "INFO" and "gone" in m for lvl, m in msgs), msgs
     assert not any(lvl == "WARNING" for lvl, _ in msgs), msgs
     assert drv.link is None and drv.state == "disconnected"
+
+
+def test_a_loss_that_a_stop_follows_is_not_a_warning(tmp_path: Path,
+                                                     caplog: pytest.LogCaptureFixture) -> None:
+    """The end of a simulated session: the emulator goes a moment before the driver is told to
+    stop. The lost link is not news then: an info line, no warning."""
+    caplog.set_level("INFO", logger="hal.sick")
+    stop = threading.Event()
+    drv = SickDriver(DriverConfig(port=str(tmp_path / "lms"), baud=500000, reconnect_s=0.5))
+    th = threading.Thread(target=drv.run, args=(stop, lambda ev: None), daemon=True)
+    with Emulator(tmp_path / "lms"):
+        th.start()
+        _wait(lambda: drv.connected and drv.stats.scans > 10, 20, "streaming")
+    time.sleep(0.05)  # the loss is seen first
+    stop.set()
+    th.join(10)
+    assert not th.is_alive()
+    msgs = [(r.levelname, r.getMessage()) for r in caplog.records if "LMS" in r.getMessage()]
+    assert not any(lvl == "WARNING" for lvl, _ in msgs), msgs
+    # ("gone" when the stop came before the driver saw the loss: the stop command then fails)
+    assert any(lvl == "INFO" and ("stopping" in m or "gone" in m) for lvl, m in msgs), msgs
