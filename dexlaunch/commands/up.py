@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from dexlaunch.manifest.model import Manifest
     from dexlaunch.supervisor.forked import Zygote
+    from dexlaunch.supervisor.launcher import Placement
 
 HELP = """\
 Start the modules of one computer of MANIFEST, each as its own OS process, and supervise them:
@@ -86,9 +87,11 @@ def _fork_zygote() -> Zygote | None:
         return None
 
 
-def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
-    """The manifest, checked in full. The zygote, forked once the launcher has imported the
-    runtime, runs the checks that import the modules' code (and keeps it for every fork).
+def _check(args: argparse.Namespace, holder: list[Zygote]) -> tuple[Manifest, Placement | ValueError]:
+    """The manifest, checked in full, and what this computer starts of it (or why that cannot
+    be worked out). The zygote, forked once the launcher has imported the runtime, runs the
+    checks that import the modules' code (and keeps it for every fork); the modules that start
+    here also get their preflight check.
 
     Puts the zygote in `holder` (for the caller to close); raises ManifestError.
     """
@@ -101,8 +104,9 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
     mark("launcher: manifest read")
     _import_runtime()
     mark("launcher: runtime imported")
-    here = _starting_here(draft.manifest, args)
-    for req in reqs:  # the modules this computer starts also get their preflight check
+    place = _placement(draft.manifest, args)
+    here = set() if isinstance(place, ValueError) else {m.name for m in place.modules}
+    for req in reqs:
         req["preflight"] = req["name"] in here
     zygote = None if args.no_zygote else _fork_zygote()
     mark("launcher: zygote forked")
@@ -122,24 +126,28 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> Manifest:
         if zygote is not None and zygote.threads > 1:
             print(f"dexlaunch: the zygote has {zygote.threads} threads after importing the modules' "
                   "code (one of them starts a thread at import); modules start as fresh interpreters")
-    return draft.result()
+    return draft.result(), place
 
 
 def _only(args: argparse.Namespace) -> list[str] | None:
     return [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
 
 
-def _starting_here(man: Manifest | None, args: argparse.Namespace) -> set[str]:
-    """The names of the modules `up` will start (none when the manifest or the placement is bad:
-    those errors are reported later, and nothing starts then anyway)."""
-    from dexlaunch.placement import PlacementError, placement
+def _placement(man: Manifest | None, args: argparse.Namespace) -> Placement | ValueError:
+    """What `up` starts on this computer, or the error that says why it cannot tell (a bad
+    --listen endpoint or computer; reported once the manifest itself is known to be good).
+    Worked out once: it may look up this host's name (getfqdn can wait on DNS)."""
+    from dexlaunch.manifest.model import check_endpoint
+    from dexlaunch.placement import placement
 
-    if man is None:
-        return set()
+    if man is None:  # the manifest is bad: draft.result() reports it
+        return ValueError("no manifest")
     try:
-        return {m.name for m in placement(man, args.computer, _only(args), args.listen).modules}
-    except (PlacementError, ValueError):
-        return set()
+        for ep in args.listen or []:
+            check_endpoint(ep, allow_any_port=False)
+        return placement(man, args.computer, _only(args), args.listen)
+    except ValueError as exc:  # PlacementError is one
+        return exc
 
 
 def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
@@ -152,20 +160,14 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     from dexlaunch.manifest import ManifestError
 
     try:
-        man = _check(args, holder)
+        man, place = _check(args, holder)
     except ManifestError as exc:
         return report_manifest_error(exc, args.manifest)
-    from dexlaunch.manifest.model import check_endpoint
-    from dexlaunch.placement import PlacementError, placement
     from dexlaunch.supervisor.launcher import Launcher
     from dexlaunch.supervisor.report import PlainReport, TableReport
 
-    try:
-        for ep in args.listen or []:
-            check_endpoint(ep, allow_any_port=False)
-        place = placement(man, args.computer, _only(args), args.listen)
-    except (PlacementError, ValueError) as exc:
-        print(f"error: {args.manifest}: {exc}", file=sys.stderr)
+    if isinstance(place, ValueError):
+        print(f"error: {args.manifest}: {place}", file=sys.stderr)
         return 2
     log_dir = Path(args.log_dir or Path(tempfile.gettempdir()) / "dexlaunch" / man.session)
     names = ", ".join(c.name for c in place.computers)
