@@ -78,13 +78,16 @@ class SimWorld(Module):
 
     async def _check(self) -> None:
         if not self.scored and time.monotonic() - self._t0 >= self.world.scenario.duration:
-            self.scored = True  # from here on reports are not scored
-            # In a thread: scoring an 80 s drive takes a second or more of CPU, and on a loaded
-            # machine the event loop then missed its heartbeats until the watchdog killed the
-            # node before it printed the scorecard.
-            await asyncio.to_thread(self._score, list(self.poses))
+            await self._score_once()
             if self.params.exit_when_scored:
                 self.request_stop()
+
+    async def _score_once(self) -> None:
+        self.scored = True  # from here on reports are not scored
+        # In a thread: scoring an 80 s drive takes a second or more of CPU, and on a loaded
+        # machine the event loop then missed its heartbeats until the watchdog killed the node
+        # before it printed the scorecard.
+        await asyncio.to_thread(self._score, list(self.poses))
 
     def _score(self, poses: list[TruePose]) -> None:
         import cv2
@@ -113,8 +116,7 @@ class SimWorld(Module):
 
     async def teardown(self) -> None:
         if not self.scored:
-            self.scored = True
-            await asyncio.to_thread(self._score, list(self.poses))
+            await self._score_once()
 
 
 def scorecard_text(card: dict) -> str:

@@ -51,6 +51,7 @@ ENV_ZENOH_RUNTIME = "ZENOH_RUNTIME"
 RUNTIME = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
            "rx: (worker_threads: 1), net: (handover: app))")
 
+
 @dataclass
 class BusConfig:
     mode: str = "peer"  # "peer", "router" (a launcher) or "client"

@@ -25,10 +25,6 @@ class EventInput:
         self._sub = sub
 
     @property
-    def age(self) -> float | None:
-        return self._sub.age
-
-    @property
     def stale(self) -> bool:
         age = self._sub.age
         return age is None or age > self.timeout
