@@ -9,6 +9,7 @@ the new time, which reads only the chunks the index points at.
 
 from __future__ import annotations
 
+import math
 import queue
 import threading
 import time
@@ -45,8 +46,14 @@ class Player:
         self.prepare = prepare
         self.keep = keep
         self.opts = options
-        self.t0 = min(r.start_time for r in readers)
-        t_last = max(r.end_time for r in readers)
+        if not (math.isfinite(options.rate) and options.rate > 0):
+            raise ValueError(f"rate {options.rate!r} is not a finite number > 0")
+        # A file with no message has no start time; it must not pull the timeline to 0.
+        timed = [r for r in readers if r.contents.chunks]
+        if not timed:
+            raise ValueError("no messages in " + ", ".join(r.path for r in readers))
+        self.t0 = min(r.start_time for r in timed)
+        t_last = max(r.end_time for r in timed)
         self.t_end = t_last + 1 if options.end_s is None else min(
             t_last + 1, self.t0 + int(options.end_s * 1e9))
         self.rate = options.rate
@@ -56,7 +63,8 @@ class Player:
         self.started = False  # log time stands at the start until run() begins
         self.commands: queue.SimpleQueue[Action] = queue.SimpleQueue()
         self._lock = threading.Lock()
-        self._anchor_log = self.t0 + int(options.start_s * 1e9)
+        self.start_ns = self.t0 + int(options.start_s * 1e9)  # where playback (and a loop) starts
+        self._anchor_log = self.start_ns
         self._anchor_wall = time.monotonic()
         self._it: Iterator[Record] = iter(())
         self._next: Record | None = None
@@ -149,8 +157,10 @@ class Player:
             rec = self._next
             if rec is None:
                 if self.opts.loop:
-                    self._seek(self.t0)
-                    continue
+                    self._seek(self.start_ns)  # back to --start, not to the log's start
+                    if self._next is not None:
+                        continue
+                    break  # nothing to play at all: looping would spin
                 if self.paused:  # at the end, but a seek back may still come
                     a = self._wait(stop, None)
                     if a is not None and not self.apply(a):
