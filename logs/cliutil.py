@@ -4,6 +4,7 @@ stays fast (docs/conventions.md "Command line")."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 
@@ -31,6 +32,8 @@ def _number(text: str, allow_zero: bool) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
     if v < 0 or (v == 0 and not allow_zero):
         raise argparse.ArgumentTypeError(f"{text!r} must be {'>=' if allow_zero else '>'} 0")
     return v

@@ -10,6 +10,7 @@ While a time is being typed, `.` and `:` belong to it instead of stepping.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -46,7 +47,7 @@ def parse_time(text: str) -> float | None:
         values = [float(p) for p in parts]
     except ValueError:
         return None
-    if len(values) > 3 or any(v < 0 for v in values):
+    if len(values) > 3 or any(not math.isfinite(v) or v < 0 for v in values):
         return None
     total = 0.0
     for v in values:
