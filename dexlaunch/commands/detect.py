@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -48,13 +49,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "or the LIDAR id for lidar_road (default: road)")
     p.add_argument("--json", action="store_true", help="print one JSON object per frame")
     p.add_argument("--overlay", type=Path, metavar="OUTDIR", help="write overlay pictures to OUTDIR")
-    p.add_argument("--limit", type=int, default=0, help="stop after this many frames (0 = all)")
+    p.add_argument("--limit", type=int, default=0, help="stop after this many frames (0 = all; not negative)")
     p.set_defaults(func=run)
 
 
-def _fail(msg: str) -> int:
+def _fail(msg: str, code: int = 2) -> int:
     print(f"dexlaunch detect: {msg}", file=sys.stderr)
-    return 2
+    return code
 
 
 def run(args: argparse.Namespace) -> int:
@@ -66,6 +67,8 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"{args.input}: no such file or folder")
     if args.calibration is None:
         return _fail("--calibration CAL is required (a lanegeom calibration YAML)")
+    if args.limit < 0:
+        return _fail(f"--limit: must be 0 (all frames) or more, got {args.limit}")
     try:
         params = json.loads(args.params)
     except json.JSONDecodeError as exc:
@@ -92,8 +95,14 @@ def run(args: argparse.Namespace) -> int:
     want = "lidar" if entry.sensor == "lidar" else "camera"
     if (type(cal).__name__ == "LidarCalibration") != (want == "lidar"):
         return _fail(f"{args.calibration}: is not a {want} calibration, which {args.detector} needs")
+    if want == "camera" and cal.ground_from_image is None:
+        return _fail(f"{args.calibration}: has no ground_from_image (intrinsics only); add a lane frame with "
+                     f"dexlaunch calibrate camera --intrinsics {args.calibration} --lane-frame IMG -o CAL.yaml "
+                     "(or --points PAIRS.csv)")
     if args.overlay:
-        args.overlay.mkdir(parents=True, exist_ok=True)
+        problem = _overlay_problem(args.overlay)
+        if problem:
+            return _fail(f"--overlay {args.overlay}: {problem}")
     if entry.sensor == "lidar":
         frames = _lidar_frames(args.input, args.camera or "road")
     else:
@@ -107,13 +116,43 @@ def run(args: argparse.Namespace) -> int:
                 break
     except InputError as exc:
         return _fail(str(exc))
+    except DamagedInput as exc:  # docs/logs.md: read up to the damage, say where, exit 1
+        return _fail(f"{exc}; read {n} frame{'' if n == 1 else 's'} before it", code=1)
+    except OutputError as exc:
+        return _fail(str(exc), code=1)
     if n == 0:
         return _fail(f"{args.input}: no frames found")
     return 0
 
 
+def _overlay_problem(folder: Path) -> str:
+    """Why overlay pictures cannot be written to `folder` (made if missing), or ''."""
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        return "exists and is not a folder"
+    except OSError as exc:
+        return f"cannot make the folder: {exc.strerror or exc}"
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        return f"cannot write in the folder: {exc.strerror or exc}"
+    return ""
+
+
 class InputError(ValueError):
     """An input that cannot be read; the message names the file."""
+
+
+class DamagedInput(Exception):
+    """A log read up to damage (truncated, a bad chunk); the message names the file and byte."""
+
+
+class OutputError(Exception):
+    """An overlay picture that could not be written; the message names the file."""
 
 
 def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
@@ -121,17 +160,13 @@ def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
     import cv2
 
     if path.is_dir():
-        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+        stems = Counter(f.stem for f in files)
         for k, f in enumerate(files):
-            img = cv2.imread(str(f))
-            if img is None:
-                raise InputError(f"{f}: not a readable image")
-            yield f.stem, k, img
+            # a.png and a.jpg both: keep the suffix, or their JSON rows and overlays would collide
+            yield (f.stem if stems[f.stem] == 1 else f.name), k, _read_image(f)
     elif path.suffix.lower() in IMAGE_SUFFIXES:
-        img = cv2.imread(str(path))
-        if img is None:
-            raise InputError(f"{path}: not a readable image")
-        yield path.stem, 0, img
+        yield path.stem, 0, _read_image(path)
     elif path.suffix.lower() == ".mcap":
         yield from _log_frames(path, camera)
     else:
@@ -150,6 +185,24 @@ def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
             cap.release()
 
 
+def _read_image(path: Path) -> Any:
+    """The BGR image of a file; InputError for an unreadable or cut-off one. libjpeg decodes a
+    truncated JPEG (grey below the cut) with only a warning, so its end-of-image marker is checked."""
+    import cv2
+    import numpy as np
+
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if data[:3] == b"\xff\xd8\xff" and not data.rstrip(b"\x00\r\n\t ").endswith(b"\xff\xd9"):
+        raise InputError(f"{path}: not a readable image (JPEG cut off: no end-of-image marker FFD9)")
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
+    if img is None:
+        raise InputError(f"{path}: not a readable image")
+    return img
+
+
 def _log_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
     from logs.reader import LogOpenError, LogReader
     from modules.detect_common.frame import frame_to_bgr
@@ -164,10 +217,18 @@ def _log_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
         topics = [t for t in reader.topics() if t.startswith("dex/camera/") and t.endswith("/frame")]
         want = f"dex/camera/{camera}/frame" if camera else (topics[0] if topics else "")
         if want not in topics:
+            _raise_damage(path, reader)
             raise InputError(f"{path}: no frames of camera {camera or '(any)'!r}; the log has {topics}")
         for rec in reader.messages(keep=lambda t: t == want):
             frame = decode(CameraFrame, rec.data)
             yield f"{frame.camera_id}_{frame.sequence:06d}", frame.stamp, frame_to_bgr(frame)
+        _raise_damage(path, reader)
+
+
+def _raise_damage(path: Path, reader: Any) -> None:
+    """DamagedInput when the log was read only up to damage (`LogReader.damage`)."""
+    if reader.damage:
+        raise DamagedInput(f"{path}: damaged log, read up to the damage: {reader.damage}")
 
 
 def _lidar_frames(path: Path, lidar: str) -> Iterator[tuple[str, int, Any]]:
@@ -187,6 +248,7 @@ def _lidar_frames(path: Path, lidar: str) -> Iterator[tuple[str, int, Any]]:
     want = f"dex/lidar/{lidar}/scan"
     with reader:
         if want not in reader.topics():
+            _raise_damage(path, reader)
             raise InputError(f"{path}: no {want} in the log; it has {sorted(reader.topics())}")
         state = None
         last = None
@@ -200,6 +262,7 @@ def _lidar_frames(path: Path, lidar: str) -> Iterator[tuple[str, int, Any]]:
                 motion = motion_between(state.speed, state.yaw_rate, (scan.stamp - last) * 1e-9)
             last = scan.stamp
             yield f"{lidar}_{scan.scan_index:06d}", scan.stamp, (scan, motion)
+        _raise_damage(path, reader)
 
 
 def _one(args: argparse.Namespace, core: Any, cal: Any, ctx: Any, name: str, stamp: int, data: Any) -> None:
@@ -226,4 +289,10 @@ def _one(args: argparse.Namespace, core: Any, cal: Any, ctx: Any, name: str, sta
         from modules.detect_common.overlay import draw_overlay
 
         img = draw_overlay(data, cal, det, predicted_fits(ctx), title=f"{args.detector} {name}")
-        cv2.imwrite(str(args.overlay / f"{name}_{args.detector}.png"), img)
+        out = args.overlay / f"{name}_{args.detector}.png"
+        try:
+            ok = cv2.imwrite(str(out), img)
+        except cv2.error:
+            ok = False
+        if not ok:
+            raise OutputError(f"{out}: cannot write the overlay picture")

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import yaml
+from pydantic import ValidationError
 
 from modules.lanegeom import Fit, from_line_fit
-from topics.messages.lines import RoadContext
+from topics.messages.lines import LineFit, RoadContext
 
 
 def predicted_fits(ctx: RoadContext | None) -> list[Fit]:
@@ -26,34 +30,89 @@ class ContextFileError(ValueError):
 def load_context(path: str | Path) -> RoadContext:
     """A RoadContext from YAML: the message's fields (predicted_lines, straight, lane_width...).
 
-    `stamp` defaults to 0. Errors name the file, the line of the document and the bad value.
+    `stamp` defaults to 0. Unknown fields, duplicate keys and numbers that are not finite are
+    refused. Errors name the file, the line of the bad value (inside lists too) and the value.
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ContextFileError(f"{path}: cannot read: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise ContextFileError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     try:
-        doc = yaml.safe_load(text) or {}
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark else "?"
-        raise ContextFileError(f"{path}:{line}: not valid YAML") from exc
+        raise ContextFileError(f"{path}:{line}: not valid YAML: {getattr(exc, 'problem', None) or exc}") from None
+    lines: dict[tuple[object, ...], int] = {}
+    doc = {} if root is None else _build(root, (), lines, path)
     if not isinstance(doc, dict):
         raise ContextFileError(f"{path}:1: expected a mapping of RoadContext fields, got {type(doc).__name__}")
     doc.setdefault("stamp", 0)
     try:
-        return RoadContext.model_validate(doc)
-    except ValueError as exc:
-        first = exc.errors()[0] if hasattr(exc, "errors") else {"loc": (), "msg": str(exc), "input": ""}
-        loc = ".".join(str(p) for p in first["loc"])
-        key = str(first["loc"][0]) if first["loc"] else ""
-        line = _line_of(text, key)
-        raise ContextFileError(f"{path}:{line}: {loc}: {first['msg']} (got {first.get('input')!r})") from None
+        ctx = RoadContext.model_validate(doc, extra="forbid")
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = tuple(first["loc"])
+        msg = first["msg"]
+        if first["type"] == "extra_forbidden":
+            msg = "unknown field" + (f"; RoadContext has {', '.join(RoadContext.model_fields)}" if len(loc) == 1
+                                     else f"; a line has {', '.join(LineFit.model_fields)}")
+        raise ContextFileError(f"{path}:{_line(lines, loc)}: {_dotted(loc)}: {msg} (got {first.get('input')!r})") from None
+    for loc, value in _numbers(ctx.model_dump(), ()):
+        if not math.isfinite(value):
+            raise ContextFileError(f"{path}:{_line(lines, loc)}: {_dotted(loc)}: must be a finite number (got {value!r})")
+    return ctx
 
 
-def _line_of(text: str, key: str) -> int | str:
-    for n, line in enumerate(text.splitlines(), 1):
-        if key and line.lstrip().startswith(f"{key}:"):
-            return n
+def _build(node: yaml.Node, at: tuple[object, ...], lines: dict[tuple[object, ...], int], path: Path) -> Any:
+    """Plain Python values from the composed YAML, with the line of every value in `lines`."""
+    lines[at] = node.start_mark.line + 1
+    if isinstance(node, yaml.MappingNode):
+        out: dict[Any, Any] = {}
+        for knode, vnode in node.value:
+            key = _scalar(knode, path)
+            if not isinstance(key, str):
+                raise ContextFileError(f"{path}:{knode.start_mark.line + 1}: field names must be text, got {key!r}")
+            if key in out:
+                raise ContextFileError(f"{path}:{knode.start_mark.line + 1}: duplicate key {key!r}; "
+                                       f"first given at line {lines[(*at, key)]}")
+            out[key] = _build(vnode, (*at, key), lines, path)
+            lines[(*at, key)] = knode.start_mark.line + 1  # the key's line, where a block value starts below
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [_build(item, (*at, k), lines, path) for k, item in enumerate(node.value)]
+    return _scalar(node, path)
+
+
+def _scalar(node: yaml.Node, path: Path) -> Any:
+    try:
+        return yaml.constructor.SafeConstructor().construct_object(node, deep=True)
+    except (yaml.YAMLError, ValueError) as exc:
+        raise ContextFileError(f"{path}:{node.start_mark.line + 1}: not a valid value: {exc}") from None
+
+
+def _line(lines: dict[tuple[object, ...], int], loc: tuple[object, ...]) -> int | str:
+    """The line of the value at pydantic's `loc`, or of its nearest parent that is in the file."""
+    for n in range(len(loc), -1, -1):
+        if loc[:n] in lines:
+            return lines[loc[:n]]
     return "?"
+
+
+def _dotted(loc: tuple[object, ...]) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def _numbers(value: Any, at: tuple[object, ...]) -> Iterator[tuple[tuple[object, ...], float]]:
+    """Every float in a model dump, with its path."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _numbers(v, (*at, k))
+    elif isinstance(value, list):
+        for k, v in enumerate(value):
+            yield from _numbers(v, (*at, k))
+    elif isinstance(value, float):
+        yield at, value

@@ -28,8 +28,14 @@ def _poly(img: np.ndarray, ij: np.ndarray, colour: tuple[int, int, int], thick: 
         cv2.polylines(img, [np.round(ij).astype(np.int32).reshape(-1, 1, 2)], False, colour, thick, cv2.LINE_AA)
 
 
+#: Farthest ground distance drawn, m: beyond it a line is within a pixel or two of the horizon, and
+#: a context's valid length may be anything finite (1e308 would be 2e308 sample points).
+DRAW_FAR = 500.0
+
+
 def _fit_pixels(cal: CameraCalibration, fit: Fit, length: float | None = None) -> np.ndarray:
-    return cal.fit_to_image(fit, step=0.5, length=length)
+    length = fit.valid_length if length is None else length
+    return cal.fit_to_image(fit, step=0.5, length=min(length, DRAW_FAR))
 
 
 def draw_overlay(bgr: np.ndarray, cal: CameraCalibration, det: Detection, predicted: list[Fit] | None = None,

@@ -64,9 +64,11 @@ def load_calibration(path: str | Path) -> CameraCalibration | LidarCalibration:
     """Read a calibration YAML file; raises CalibrationError naming file, line and value."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise CalibrationError(f"{path}: cannot read: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise CalibrationError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     return parse_calibration(text, str(path))
 
 
@@ -98,6 +100,7 @@ def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | 
         raise CalibrationError(f"{name}:{line}: not valid YAML: {getattr(exc, 'problem', exc)}") from exc
     if not isinstance(root, yaml.MappingNode):
         raise CalibrationError(f"{name}:1: expected a mapping of calibration fields")
+    _refuse_duplicate_keys(root, name)
     fields = {k.value: v for k, v in root.value}
     reader = _Reader(name, fields, root)
     cal_id = reader.string("calibration_id")
@@ -125,6 +128,24 @@ def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | 
     )
 
 
+def _refuse_duplicate_keys(node: yaml.Node, name: str) -> None:
+    """PyYAML keeps the last of two equal keys silently; a calibration file must not (the same
+    rule and wording as `dexlaunch check`'s manifests)."""
+    if isinstance(node, yaml.MappingNode):
+        first: dict[str, int] = {}
+        for knode, vnode in node.value:
+            line = knode.start_mark.line + 1
+            if isinstance(knode, yaml.ScalarNode):
+                if knode.value in first:
+                    raise CalibrationError(f"{name}:{line}: duplicate key {knode.value!r}; "
+                                           f"first given at line {first[knode.value]}")
+                first[knode.value] = line
+            _refuse_duplicate_keys(vnode, name)
+    elif isinstance(node, yaml.SequenceNode):
+        for item in node.value:
+            _refuse_duplicate_keys(item, name)
+
+
 class _Reader:
     """Typed access to the top-level YAML fields, with file:line in every error."""
 
@@ -135,8 +156,15 @@ class _Reader:
         node = self.fields.get(key, self.root)
         return node.start_mark.line + 1
 
-    def _value(self, key: str) -> Any:
-        return yaml.safe_load(yaml.serialize(self.fields[key]))
+    def _value(self, key: str, what: str) -> Any:
+        """The field's value; an empty one (`key:` and nothing after it) is an error."""
+        try:
+            value = yaml.constructor.SafeConstructor().construct_object(self.fields[key], deep=True)
+        except (yaml.YAMLError, ValueError) as exc:  # e.g. a date that does not exist
+            raise self.fail(key, f"expected {what}: {exc}") from None
+        if value is None:
+            raise self.fail(key, f"expected {what}, got nothing")
+        return value
 
     def fail(self, key: str, what: str) -> CalibrationError:
         return CalibrationError(f"{self.name}:{self.line(key)}: {key}: {what}")
@@ -146,7 +174,7 @@ class _Reader:
             if default is None:
                 raise CalibrationError(f"{self.name}:{self.line(key)}: missing required field {key!r}")
             return default
-        value = self._value(key)
+        value = self._value(key, "text")
         if not isinstance(value, str | int):
             raise self.fail(key, f"expected text, got {value!r}")
         return str(value)
@@ -156,7 +184,7 @@ class _Reader:
             if required:
                 raise CalibrationError(f"{self.name}:{self.line(key)}: missing required field {key!r}")
             return None
-        value = self._value(key)
+        value = self._value(key, "numbers")
         try:
             arr = np.array(value, dtype=float)
         except (TypeError, ValueError):
@@ -172,7 +200,7 @@ class _Reader:
     def floats_map(self, key: str) -> dict[str, float]:
         if key not in self.fields:
             return {}
-        value = self._value(key)
+        value = self._value(key, "a mapping of numbers")
         if not isinstance(value, dict):
             raise self.fail(key, f"expected a mapping of numbers, got {value!r}")
         try:

@@ -69,7 +69,9 @@ class RakeEdge:
     def detect(self, bgr: np.ndarray, cal: CameraCalibration, ctx: RoadContext | None = None) -> Detection:
         p = self.p
         h0, w0 = bgr.shape[:2]
-        small = cv2.resize(bgr, (w0 // p.downsample, h0 // p.downsample), interpolation=cv2.INTER_AREA)
+        # at least 8x8 working pixels, as color_roadbed: a tiny frame gives no lines, not a cv2 error
+        small = cv2.resize(bgr, (max(8, w0 // p.downsample), max(8, h0 // p.downsample)),
+                           interpolation=cv2.INTER_AREA)
         img = plane(small, p.plane)
         if p.blur >= 3:
             img = cv2.GaussianBlur(img, (p.blur | 1, p.blur | 1), 0)
