@@ -35,10 +35,14 @@ class LogInfo:
         return max(0, self.end - self.start) / 1e9
 
 
-def log_info(path: str) -> LogInfo:
-    """From the summary when there is one; by reading the messages up to the damage otherwise."""
+def log_info(path: str, check: bool = True) -> LogInfo:
+    """From the summary when there is one; by reading the messages up to the damage otherwise.
+    `check`: decompress every chunk the summary lists and check its CRC, since the summary
+    alone cannot tell a damaged chunk (about 0.1 s per 100 MB)."""
     with LogReader(path) as r:
         c = r.contents
+        if check and c.indexed:
+            r.check()
         counts: dict[str, int] = Counter()
         if c.counts is not None:
             for ch_id, n in c.counts.items():

@@ -46,6 +46,9 @@ _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompress
 class LogWriteError(OSError):
     """Writing the log failed; `path` and the OS reason say where and why."""
 
+    def __str__(self) -> str:  # the message names the file and the reason; no "[Errno N]"
+        return str(self.strerror) if self.strerror else super().__str__()
+
 
 def _compressor(name: str):
     if name == "zstd":
@@ -73,13 +76,19 @@ class McapLogWriter:
     """One MCAP file. Not thread-safe: one writer thread owns it."""
 
     def __init__(self, path: str, *, compression: str = "zstd",
-                 chunk_bytes: int = 4 * 1024 * 1024, library: str = LIBRARY) -> None:
+                 chunk_bytes: int = 4 * 1024 * 1024, library: str = LIBRARY,
+                 exclusive: bool = False) -> None:
+        """`exclusive`: never replace a file; one that exists already raises LogWriteError with
+        errno EEXIST (atomic, so two recorders cannot both take one name)."""
         self.path = path
         self.compression = compression
         self._compress = _compressor(compression)
         self.chunk_bytes = chunk_bytes
         try:
-            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            mode = os.O_EXCL if exclusive else os.O_TRUNC
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | mode, 0o644)
+        except FileExistsError as exc:
+            raise LogWriteError(exc.errno, f"log file {path} exists already") from exc
         except OSError as exc:
             raise LogWriteError(exc.errno, f"cannot create log file {path}: {exc.strerror}") from exc
         self._pos = 0

@@ -61,7 +61,12 @@ def from_sample(payload: bytes, attachment: bytes | None) -> tuple[bytes, str, i
         stamp = 0
     if attachment is None:
         return payload, env[0], stamp
-    data = msgpack.packb(_inline(env, memoryview(payload)), use_bin_type=True)
+    try:
+        data = msgpack.packb(_inline(env, memoryview(payload)), use_bin_type=True)
+    except DecodeError:
+        raise
+    except Exception as exc:  # a header that is msgpack but not a codec array map: whatever a peer sent
+        raise DecodeError(f"bad out-of-band array header: {type(exc).__name__}: {exc}") from exc
     return data, env[0], stamp
 
 

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import heapq
 import io
+import mmap
 import os
 import struct
+import zlib
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
+import lz4.frame
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
@@ -59,6 +62,10 @@ class Contents:
     message_count: int | None = None
     indexed: bool = False
     damage: str | None = None
+    #: (first byte, end byte, reason) of every damaged stretch a resyncing scan skipped
+    lost: list[tuple[int, int, str]] = field(default_factory=list)
+    summary_error: str | None = None  # why the summary could not be read, if there is one
+    data_end: int = 0  # where the scan stopped: the data end record, or the damage
 
 
 class LogOpenError(Exception):
@@ -82,11 +89,88 @@ def _check_times(records: list, ref: ChunkRef) -> None:
                             f"[{ref.start}, {ref.end}]")
 
 
-def _from_summary(f: io.BufferedReader) -> Contents | None:
+def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
+    """Whether two paths name the same file (symlinks, `..`, hard links), existing or not."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _chunk_payload(chunk: Chunk) -> bytes:
+    if chunk.compression == "zstd":
+        return zstandard.ZstdDecompressor().decompress(
+            chunk.data, max_output_size=chunk.uncompressed_size)
+    if chunk.compression == "lz4":
+        return lz4.frame.decompress(chunk.data)
+    if chunk.compression == "":
+        return chunk.data
+    raise McapError(f"unknown chunk compression {chunk.compression!r}")
+
+
+def check_chunk(chunk: Chunk) -> None:
+    """Raise if the chunk does not decompress to its size and CRC (a CRC of 0 means none was
+    written: then its records must parse)."""
+    raw = _chunk_payload(chunk)
+    if len(raw) != chunk.uncompressed_size:
+        raise McapError(f"chunk decompresses to {len(raw)} bytes, not {chunk.uncompressed_size}")
+    if chunk.uncompressed_crc == 0:
+        breakup_chunk(chunk)
+    elif zlib.crc32(raw) != chunk.uncompressed_crc:
+        raise McapError(f"chunk CRC mismatch (expected {chunk.uncompressed_crc}, "
+                        f"calculated {zlib.crc32(raw)})")
+
+
+_CHUNK_FIXED = 8 * 3 + 4 + 4 + 8  # start, end, uncompressed size, crc, compression length, data length
+
+
+def _chunk_at(buf: mmap.mmap, size: int, p: int) -> tuple[Chunk, list] | None:
+    """The chunk record at byte `p`, if there is a whole one there whose CRC checks."""
+    if p + 9 + _CHUNK_FIXED > size or buf[p] != Opcode.CHUNK:
+        return None
+    (length,) = struct.unpack_from("<Q", buf, p + 1)
+    (clen,) = struct.unpack_from("<I", buf, p + 9 + 28)
+    if length < _CHUNK_FIXED or p + 9 + length > size or clen > 8:
+        return None
+    if bytes(buf[p + 41:p + 41 + clen]) not in (b"", b"zstd", b"lz4"):
+        return None
+    (dlen,) = struct.unpack_from("<Q", buf, p + 41 + clen)
+    if dlen != length - _CHUNK_FIXED - clen:
+        return None
+    try:
+        chunk = Chunk.read(ReadDataStream(io.BytesIO(buf[p + 9:p + 9 + length])))
+        check_chunk(chunk)
+        records = breakup_chunk(chunk)
+        _check_times(records, ChunkRef(chunk.message_start_time, chunk.message_end_time, p,
+                                       9 + length))
+    except READ_ERRORS:
+        return None
+    return chunk, records
+
+
+def next_chunk(f: io.BufferedReader, size: int, start: int) -> int | None:
+    """Offset of the first whole, CRC-valid chunk record at or after `start`: a scan for the
+    chunk opcode, each hit checked (lengths add up, known compression, CRC)."""
+    if start >= size:
+        return None
+    with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+        p = buf.find(bytes([Opcode.CHUNK]), start)
+        while p != -1:
+            if _chunk_at(buf, size, p) is not None:
+                return p
+            p = buf.find(bytes([Opcode.CHUNK]), p + 1)
+    return None
+
+
+def _from_summary(f: io.BufferedReader, errors: list[str] | None = None) -> Contents | None:
+    """The contents by the summary; None if there is none (or it has no index), with the
+    reason appended to `errors` when the summary is there but cannot be read."""
     try:
         f.seek(0)
         summary = SeekingReader(f).get_summary()
-    except READ_ERRORS:
+    except READ_ERRORS as exc:
+        if errors is not None:
+            errors.append(f"{type(exc).__name__}: {exc}")
         return None
     if summary is None or (not summary.chunk_indexes and summary.statistics is None):
         return None
@@ -104,52 +188,73 @@ def _from_summary(f: io.BufferedReader) -> Contents | None:
     return c
 
 
-def scan(f: io.BufferedReader, size: int, on_chunk: Callable[[Chunk, ChunkRef], None] | None = None
-         ) -> Contents:
-    """Walk the data section record by record, keeping every complete chunk; stop at damage."""
+def scan(f: io.BufferedReader, size: int, on_chunk: Callable[[Chunk, ChunkRef], None] | None = None,
+         resync: bool = False) -> Contents:
+    """Walk the data section record by record, keeping every complete chunk; stop at damage.
+    With `resync`, go on after damage at the next whole chunk whose CRC checks (found by its
+    opcode), and list each skipped stretch in `lost`; `damage` says the first."""
     c = Contents()
-    f.seek(MAGIC_SIZE)
     pos = MAGIC_SIZE
     while True:
-        head = f.read(9)
-        if len(head) == 0:
-            c.damage = f"ends at byte {pos} without a summary (not closed: recorder killed?)"
+        problem, nxt = _scan_record(f, size, pos, c, on_chunk)
+        if problem is None and nxt is None:  # data end, footer, or the end of the file
+            c.data_end = pos
             return c
-        if len(head) < 9:
-            c.damage = f"cut off inside a record header at byte {pos}"
+        if problem is None:
+            pos = nxt
+            continue
+        if c.damage is None:
+            c.damage = problem
+        found = next_chunk(f, size, pos + 1) if resync else None
+        if resync and pos < size:
+            c.lost.append((pos, size if found is None else found, problem))
+        if found is None:
+            c.data_end = pos
             return c
-        opcode, length = struct.unpack("<BQ", head)
-        if pos + 9 + length > size:
-            c.damage = f"cut off inside a record at byte {pos} ({size - pos} of {9 + length} bytes)"
-            return c
-        if opcode in (Opcode.DATA_END, Opcode.FOOTER):
-            return c
-        body = f.read(length)
-        try:
-            stream = ReadDataStream(io.BytesIO(body))
-            if opcode == Opcode.CHUNK:
-                chunk = Chunk.read(stream)
-                ref = ChunkRef(chunk.message_start_time, chunk.message_end_time, pos, 9 + length)
-                for rec in breakup_chunk(chunk, validate_crc=True):  # catches a damaged chunk
-                    if isinstance(rec, Schema):
-                        c.schemas[rec.id] = rec
-                    elif isinstance(rec, Channel):
-                        c.channels[rec.id] = rec
-                c.chunks.append(ref)
-                if on_chunk is not None:
-                    on_chunk(chunk, ref)
-            elif opcode == Opcode.SCHEMA:
-                rec = Schema.read(stream)
-                c.schemas[rec.id] = rec
-            elif opcode == Opcode.CHANNEL:
-                rec = Channel.read(stream)
-                c.channels[rec.id] = rec
-            elif opcode == Opcode.METADATA:
-                c.metadata.append(Metadata.read(stream))
-        except READ_ERRORS as exc:
-            c.damage = f"damaged record at byte {pos}: {exc}"
-            return c
-        pos += 9 + length
+        pos = found
+
+
+def _scan_record(f: io.BufferedReader, size: int, pos: int, c: Contents,
+                 on_chunk: Callable[[Chunk, ChunkRef], None] | None
+                 ) -> tuple[str | None, int | None]:
+    """(damage, None), (None, next position), or (None, None) at the end of the data."""
+    f.seek(pos)
+    head = f.read(9)
+    if len(head) == 0:
+        return f"ends at byte {pos} without a summary (not closed: recorder killed?)", None
+    if len(head) < 9:
+        return f"cut off inside a record header at byte {pos}", None
+    opcode, length = struct.unpack("<BQ", head)
+    if pos + 9 + length > size:
+        return f"cut off inside a record at byte {pos} ({size - pos} of {9 + length} bytes)", None
+    if opcode in (Opcode.DATA_END, Opcode.FOOTER):
+        return None, None
+    body = f.read(length)
+    try:
+        stream = ReadDataStream(io.BytesIO(body))
+        if opcode == Opcode.CHUNK:
+            chunk = Chunk.read(stream)
+            ref = ChunkRef(chunk.message_start_time, chunk.message_end_time, pos, 9 + length)
+            records = breakup_chunk(chunk, validate_crc=True)  # catches a damaged chunk
+            for rec in records:
+                if isinstance(rec, Schema):
+                    c.schemas[rec.id] = rec
+                elif isinstance(rec, Channel):
+                    c.channels[rec.id] = rec
+            c.chunks.append(ref)
+            if on_chunk is not None:
+                on_chunk(chunk, ref)
+        elif opcode == Opcode.SCHEMA:
+            rec = Schema.read(stream)
+            c.schemas[rec.id] = rec
+        elif opcode == Opcode.CHANNEL:
+            rec = Channel.read(stream)
+            c.channels[rec.id] = rec
+        elif opcode == Opcode.METADATA:
+            c.metadata.append(Metadata.read(stream))
+    except READ_ERRORS as exc:
+        return f"damaged record at byte {pos}: {exc}", None
+    return None, pos + 9 + length
 
 
 class LogReader:
@@ -165,11 +270,22 @@ class LogReader:
         if self._f.read(MAGIC_SIZE) != MAGIC:
             self._f.close()
             raise LogOpenError(f"{path}: not an MCAP file (bad magic at byte 0)")
-        c = _from_summary(self._f)
+        errors: list[str] = []
+        c = _from_summary(self._f, errors)
         if c is None:
             c = scan(self._f, self.size)
+            if errors:
+                c.summary_error = errors[0]
+                if c.damage is None:  # the data is whole; its summary is cut off or damaged
+                    c.damage = (f"summary after byte {c.data_end} is cut off or damaged "
+                                f"({errors[0]}): no index")
         self.contents = c
         self.damage = c.damage
+        #: log time from which the messages are incomplete (None: the file is whole); a file
+        #: read by a scan is whole up to its last complete chunk
+        self.damage_time: int | None = None
+        if c.damage is not None:
+            self.damage_time = self.end_time + 1 if c.chunks else self.start_time
         self.chunks_read = 0  # chunks decompressed by messages(): what a seek cost
 
     @property
@@ -220,6 +336,8 @@ class LogReader:
                     _check_times(records, refs[i])
                 except READ_ERRORS as exc:
                     self.damage = f"damaged chunk at byte {refs[i].offset}: {exc}"
+                    if self.damage_time is None or refs[i].start < self.damage_time:
+                        self.damage_time = refs[i].start
                     refs = refs[:i]
                     break
                 for rec in records:
@@ -241,6 +359,25 @@ class LogReader:
                 i += 1
             if heap:
                 yield heapq.heappop(heap)[2]
+
+    def check(self) -> list[tuple[ChunkRef, str]]:
+        """Decompress every chunk and check its CRC (what the index cannot tell); the damaged
+        ones, with why. Sets `damage` and `damage_time` by the first."""
+        bad: list[tuple[ChunkRef, str]] = []
+        for ref in sorted(self.contents.chunks, key=lambda r: r.offset):
+            try:
+                check_chunk(_read_chunk(self._f, ref))
+            except READ_ERRORS as exc:
+                bad.append((ref, f"{type(exc).__name__}: {exc}" if not str(exc) else str(exc)))
+        if bad:
+            first = bad[0][0]
+            more = f" ({len(bad)} of {len(self.contents.chunks)} chunks damaged)" if len(bad) > 1 else ""
+            if self.damage is None:
+                self.damage = f"damaged chunk at byte {first.offset}: {bad[0][1]}{more}"
+            t = min(r.start for r, _ in bad)
+            if self.damage_time is None or t < self.damage_time:
+                self.damage_time = t
+        return bad
 
     def close(self) -> None:
         self._f.close()

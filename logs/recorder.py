@@ -46,6 +46,8 @@ class RecorderParams(BaseModel):
     batch: str = Field(default="", description="batch name when autostarting (default: the UTC time)")
     path: str = Field(default="", description="exact file of an autostarted recording (dexlaunch record -o)")
     manifest: str = Field(default="", description=f"manifest file to store in each log's metadata (default: ${ENV_MANIFEST})")
+    follow_batches: bool = Field(default=True, description="obey `dexlaunch log start|stop`; off for a standalone `dexlaunch record`, which records its own file until it is stopped")
+    on_exists: Literal["refuse", "next"] = Field(default="refuse", description="when `path` exists already: refuse (an error), or record to the next free name (path-2.mcap ...); batch files always take the next free name")
 
 
 def default_batch() -> str:
@@ -64,7 +66,8 @@ class Recorder(Module):
         self.filter = TopicFilter(p.topics, [*p.exclude, *unlogged_topics()])
         self.host = computer_name(p.computer or self.computer)
         self._raw = self._bus.session.declare_subscriber("dex/**", self._on_sample)
-        self.on("dex/control/log", self.on_control)
+        if p.follow_batches:
+            self.on("dex/control/log", self.on_control)
         self.every(1.0, self._report)
         self._auto_batch = p.batch or default_batch()
         self.message = "idle"
@@ -82,8 +85,11 @@ class Recorder(Module):
         rec.offer(key, sample.payload.to_bytes(), None if att is None else att.to_bytes(),
                   time.time_ns())
 
+    def _is_path(self, batch: str) -> bool:
+        return bool(self.params.path) and batch == self._auto_batch
+
     def file_for(self, batch: str) -> Path:
-        if self.params.path and batch == self._auto_batch:
+        if self._is_path(batch):
             return Path(self.params.path)
         return Path(self.params.out_dir) / batch / f"{self.host}.mcap"
 
@@ -103,11 +109,13 @@ class Recorder(Module):
             compression=p.compression, chunk_bytes=int(p.chunk_size_mb * MB),
             split_bytes=int(p.split_size_mb * MB), split_seconds=p.split_duration_s,
             flush_seconds=p.flush_s, queue_bytes=int(p.queue_mb * MB),
-            metadata=file_metadata(self.host, batch, p.manifest or os.environ.get(ENV_MANIFEST, "")))
+            metadata=file_metadata(self.host, batch, p.manifest or os.environ.get(ENV_MANIFEST, "")),
+            on_exists=p.on_exists if self._is_path(batch) else "next")
         try:
             self.recording = await asyncio.to_thread(Recording, self.file_for(batch), opts)
         except (LogWriteError, OSError) as exc:
-            self.last_error = f"cannot record batch {batch}: {exc}"
+            self.last_error = (str(exc) if self._is_path(batch) else
+                               f"cannot record batch {batch}: {exc}")
             self.message = self.last_error
             self.errors += 1
             return

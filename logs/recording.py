@@ -8,6 +8,7 @@ a recorder that falls behind says so instead of blocking the bus.
 from __future__ import annotations
 
 import collections
+import errno
 import logging
 import threading
 import time
@@ -28,6 +29,15 @@ def split_path(base: Path, n: int) -> Path:
     return base if n == 0 else base.with_name(f"{base.stem}_{n:03d}{base.suffix}")
 
 
+def other_name(base: Path, k: int) -> Path:
+    """The k-th other name (k >= 2) for a recording whose name is taken: sim.mcap -> sim-2.mcap."""
+    return base.with_name(f"{base.stem}-{k}{base.suffix}")
+
+
+#: Other names tried before giving up (a folder with this many recordings of one name is odd).
+MAX_OTHER_NAMES = 999
+
+
 @dataclass
 class RecordingOptions:
     compression: str = "zstd"
@@ -37,6 +47,10 @@ class RecordingOptions:
     flush_seconds: float = 1.0  # a chunk is closed at least this often: bounds what a kill loses
     queue_bytes: int = 256 * 1024 * 1024
     metadata: dict[str, str] = field(default_factory=dict)
+    # A recording never replaces a file. When its name is taken: "refuse" (LogWriteError), or
+    # "next": the next free name (sim-2.mcap ...; a batch started again, two recorders started
+    # in the same second). A split whose name is taken skips to the next free split number.
+    on_exists: str = "refuse"
 
 
 @dataclass
@@ -47,6 +61,7 @@ class RecordingStats:
     malformed: int = 0
     bytes_in: int = 0
     files: list[str] = field(default_factory=list)
+    topics: dict[str, int] = field(default_factory=dict)  # messages written per topic
 
 
 class Recording:
@@ -90,10 +105,51 @@ class Recording:
         return True
 
     # ---- writer thread ------------------------------------------------------------------------
+    def _create(self, path: Path) -> McapLogWriter:
+        return McapLogWriter(str(path), compression=self.opts.compression,
+                             chunk_bytes=self.opts.chunk_bytes, exclusive=True)
+
+    def _first(self) -> McapLogWriter:
+        """File 0: `base`, or with on_exists "next" the first free other name (which then is
+        the base of the splits)."""
+        first = self.base
+        for k in range(1, MAX_OTHER_NAMES + 1):
+            path = first if k == 1 else other_name(first, k)
+            try:
+                w = self._create(path)
+            except LogWriteError as exc:
+                if exc.errno != errno.EEXIST:
+                    raise
+                if self.opts.on_exists != "next":
+                    raise LogWriteError(errno.EEXIST, f"log file {path} exists already: choose "
+                                        "another name, or move that file away (a recording "
+                                        "never replaces one)") from exc
+                continue
+            if k > 1:
+                log.info("%s is taken: recording to %s", first, path)
+            self.base = path
+            return w
+        raise LogWriteError(errno.EEXIST, f"log file {first} and {MAX_OTHER_NAMES - 1} other "
+                            "names for it exist already")
+
+    def _split(self, n: int) -> tuple[int, McapLogWriter]:
+        """Split `n`, or the next number whose file is free (a stale split is left alone)."""
+        for m in range(n, n + MAX_OTHER_NAMES):
+            try:
+                return m, self._create(split_path(self.base, m))
+            except LogWriteError as exc:
+                if exc.errno != errno.EEXIST:
+                    raise
+        raise LogWriteError(errno.EEXIST, f"splits {n}..{n + MAX_OTHER_NAMES - 1} of "
+                            f"{self.base} exist already")
+
     def _open(self, n: int) -> McapLogWriter:
+        if n == 0:
+            w = self._first()
+        else:
+            n, w = self._split(n)
+            self._n = n
         path = split_path(self.base, n)
-        w = McapLogWriter(str(path), compression=self.opts.compression,
-                          chunk_bytes=self.opts.chunk_bytes)
         if self.opts.metadata:
             w.add_metadata("dexter", {**self.opts.metadata, "split_index": str(n)})
         self.stats.files.append(str(path))
@@ -125,9 +181,9 @@ class Recording:
                     self._writer.flush_chunk()
                     last_flush = now
             self._writer.close()
-        except LogWriteError as exc:
-            self.error = str(exc)
-            log.error("recording stopped: %s", exc)
+        except Exception as exc:  # noqa: BLE001 - a dead writer must say so, not go quiet
+            self.error = str(exc) if isinstance(exc, LogWriteError) else f"writer failed: {type(exc).__name__}: {exc}"
+            log.error("recording stopped: %s", self.error)
             with self._cv:
                 self._accepting = False
                 self._q.clear()
@@ -137,8 +193,9 @@ class Recording:
     def _write(self, key: str, payload: bytes, attachment: bytes | None, log_time: int) -> None:
         try:
             data, schema, stamp = from_sample(payload, attachment)
-        except DecodeError:
+        except DecodeError as exc:
             self.stats.malformed += 1
+            STATS.malformed(key, exc.reason)  # counted per topic in the recorder's status too
             return
         w = self._writer
         if self._file_t0 is None:
@@ -155,6 +212,7 @@ class Recording:
         w.write(ch, log_time, stamp, data)
         self._in_file += 1
         self.stats.written += 1
+        self.stats.topics[key] = self.stats.topics.get(key, 0) + 1
 
     # ---- control ------------------------------------------------------------------------------
     @property

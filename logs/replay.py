@@ -146,6 +146,9 @@ class ReplayResult:
     errors: int
     malformed: int
     damage: list[str]
+    #: log time where a damaged input's readable part ends and the replay stopped (None: ran
+    #: to the end of whole inputs)
+    stopped_at: int | None = None
 
 
 class Replay:
@@ -194,24 +197,41 @@ class Replay:
     async def run(self) -> ReplayResult:
         readers = [LogReader(f) for f in self.files]
         try:
-            t0 = min(r.start_time for r in readers)
-            t_end = max(r.end_time for r in readers)
+            timed = [r for r in readers if r.contents.chunks] or readers  # an empty file has no times
+            t0 = min(r.start_time for r in timed)
+            t_end = max(r.end_time for r in timed)
             self.clock.set(t0)
             await self.module.setup()
             for s in self.bus.steps:
                 s.due = t0
             own = self.output_topics
             n = 0
+
+            def stop_at() -> int | None:
+                """Inputs are whole only before the earliest damage: the replay ends there, so
+                its outputs never run on a partial input (a reader learns of a damaged chunk
+                before it yields anything at or after that chunk's time)."""
+                times = [r.damage_time for r in readers if r.damage_time is not None]
+                return min(times) if times else None
+
+            stop = stop_at()
             for rec in merged(readers, keep=lambda k: k not in own and self.bus.wants(k)):
+                stop = stop_at()
+                if stop is not None and rec.log_time >= stop:
+                    break
                 await self._steps_until(rec.log_time, inclusive=False)
                 self.clock.set(rec.log_time)
                 await self._deliver(rec.topic, rec.data)
                 n += 1
-            await self._steps_until(t_end, inclusive=True)
+            stop = stop_at()
+            if stop is None:
+                await self._steps_until(t_end, inclusive=True)
+            else:
+                await self._steps_until(stop, inclusive=False)
             await self.module.teardown()
             return ReplayResult(self.bus.outputs, n, self.steps_run, self.module.errors,
                                 self.bus.malformed,
-                                [f"{r.path}: {r.damage}" for r in readers if r.damage])
+                                [f"{r.path}: {r.damage}" for r in readers if r.damage], stop)
         finally:
             for r in readers:
                 r.close()

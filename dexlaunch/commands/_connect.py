@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -29,10 +30,43 @@ def endpoints(args: argparse.Namespace) -> list[str]:
     return [e for e in (env or DEFAULT_ENDPOINT).split(",") if e]
 
 
-def open_bus(args: argparse.Namespace):  # -> topics.bus.Bus, imported lazily
-    from topics.bus import Bus, BusConfig
+def _source(args: argparse.Namespace) -> str:
+    return "--connect" if getattr(args, "connect", None) else (
+        "$DEX_CONNECT" if os.environ.get("DEX_CONNECT") else "the default endpoint")
 
-    return Bus(BusConfig(mode="peer", listen=["tcp/127.0.0.1:0"], connect=endpoints(args)))
+
+def _check(eps: list[str], where: str, *, allow_any_port: bool) -> None:
+    """A malformed endpoint is the user's error (exit 2), said before Zenoh sees it."""
+    from dexlaunch.manifest.model import check_endpoint
+
+    for ep in eps:
+        try:
+            check_endpoint(ep, allow_any_port=allow_any_port)
+        except ValueError as exc:
+            print(f"error: {where}: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
+
+
+def _open(cfg):  # (topics.bus.BusConfig) -> topics.bus.Bus
+    """The session, or exit 1 with what Zenoh refused (a port in use, an unknown host)."""
+    import zenoh
+
+    from topics.bus import Bus
+
+    try:
+        return Bus(cfg)
+    except zenoh.ZError as exc:
+        print(f"error: cannot join the bus (listen {', '.join(cfg.listen) or '-'}; connect "
+              f"{', '.join(cfg.connect) or '-'}): {exc}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+
+def open_bus(args: argparse.Namespace):  # -> topics.bus.Bus, imported lazily
+    from topics.bus import BusConfig
+
+    eps = endpoints(args)
+    _check(eps, _source(args), allow_any_port=False)
+    return _open(BusConfig(mode="peer", listen=["tcp/127.0.0.1:0"], connect=eps))
 
 
 def add_bus_args(p: argparse.ArgumentParser) -> None:
@@ -47,11 +81,18 @@ def bus_from_args(args: argparse.Namespace):  # -> topics.bus.Bus, imported lazi
     """The launcher's bus ($DEX_BUS) when there is one, else a peer connecting as `open_bus`
     does. (Before, without $DEX_BUS and --connect these commands joined nothing: a `dexlaunch
     record` with $DEX_CONNECT set recorded only its own status.)"""
-    from topics.bus import ENV_BUS, Bus, BusConfig
+    from topics.bus import ENV_BUS, BusConfig
 
-    cfg = BusConfig.from_env() if os.environ.get(ENV_BUS) else BusConfig(connect=endpoints(args))
+    if os.environ.get(ENV_BUS):
+        cfg = BusConfig.from_env()
+    else:
+        eps = endpoints(args)
+        _check(eps, _source(args), allow_any_port=False)
+        cfg = BusConfig(connect=eps)
     if args.connect:
+        _check(args.connect, "--connect", allow_any_port=False)
         cfg.connect = list(args.connect)
     if args.listen:
+        _check(args.listen, "--listen", allow_any_port=True)
         cfg.listen = list(args.listen)
-    return Bus(cfg)
+    return _open(cfg)

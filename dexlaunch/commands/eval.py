@@ -18,7 +18,9 @@ Figure 28 (default LOG with .eval.png) and the JSON (default LOG with .eval.json
 When the log holds detector reports (dex/detect/*/lines, as the recorder of
 manifests/sim_detectors.yaml keeps them), each detector is scored against the truth at its
 capture pose too, under "detectors", with a DETECTOR line each (as the live scorecard).
-Exit code 2 for a bad scenario or log.
+Exit code 2 for a bad scenario or log (not MCAP, no poses, a folder). A damaged or truncated
+MCAP file (a killed recorder's, a bad chunk) is scored up to the damage, with a warning naming
+the file and byte offset, and exits 1.
 
 example:
   dexlaunch sim run scenarios/plumbrook.yaml --follow map -o /tmp/run.mcap
@@ -50,9 +52,10 @@ def run(args: argparse.Namespace) -> int:
     from hal.sim.yaml_lines import ScenarioError
     from modules.roadnet import RouteFileError
 
+    damage: list[str] = []
     try:
         world = World(load_scenario(args.scenario))
-        poses = read_true_poses(args.log)
+        poses = read_true_poses(args.log, damage=damage)
     except (ScenarioError, RouteFileError, LogError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -63,23 +66,27 @@ def run(args: argparse.Namespace) -> int:
     plot = args.plot or args.log.with_suffix(".eval.png")
     out = args.json_out or args.log.with_suffix(".eval.json")
     card = {"log": str(args.log), "scenario": str(args.scenario), **score.summary(), "plot": str(plot)}
-    lines = _detector_lines(world, poses, args.log, card)
+    lines = _detector_lines(world, poses, args.log, card, damage)
+    if damage:
+        card["damage"] = list(dict.fromkeys(damage))
     cv2.imwrite(str(plot), plot_score(score, world.scenario.name))
     out.write_text(json.dumps({**card, "t": score.t.round(3).tolist(),
                                "error_lanes": score.error_lanes.round(4).tolist()}))
     print(json.dumps(card))
     if lines:
         print("\n".join(lines))
-    return 0
+    for d in dict.fromkeys(damage):  # the same damage may stop both reads
+        print(f"warning: {args.log}: {d}; scored what was readable before it", file=sys.stderr)
+    return 1 if damage else 0
 
 
-def _detector_lines(world, poses, log: Path, card: dict) -> list[str]:
+def _detector_lines(world, poses, log: Path, card: dict, damage: list[str]) -> list[str]:
     """Score the log's detector reports (if any) into card["detectors"]; their text lines."""
     from hal.sim.detector_score import LiveScores, scores_text
     from hal.sim.ground_cache import load_ground
     from hal.sim.poselog import read_line_reports
 
-    reports = read_line_reports(log)
+    reports = read_line_reports(log, damage)
     if not reports:
         return []
     scores = LiveScores(world, load_ground(world), sorted(poses, key=lambda p: p.stamp))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from dexlaunch.commands._connect import add_bus_args
+from logs.cliutil import non_negative
 
 DESCRIPTION = """\
 Batches, as DEXTER's centralized logging had them: `start` and `stop` drive every recorder on
@@ -17,6 +18,28 @@ every computer at once over dex/control/log; each writes <out_dir>/<batch>/<comp
   dexlaunch log recover logs/curve_test/pc1.mcap   (after a recorder was killed)
 """
 
+MERGE_DESCRIPTION = """\
+Merge the .mcap files of one batch folder into one time-ordered file.
+
+FILE must not be one of the batch's files (exit 2). FILE inside the folder is left out of the
+inputs when it is an earlier merge's output; an existing FILE is only overwritten with --force.
+When the folder holds X.mcap and X.recovered.mcap (from `log recover`), only the recovered copy
+is merged. A .mcap file that is not MCAP at all is left out with a warning; a damaged file is
+merged up to its damage with a warning; both exit 1.
+"""
+
+INFO_DESCRIPTION = """\
+Topics, counts, rates, duration, time range and origin of each FILE. Every chunk is
+decompressed and its CRC checked (about 0.1 s per 100 MB; --no-check trusts the summary).
+A damaged or unindexed file is reported with a warning naming the byte and exits 1.
+"""
+
+RECOVER_DESCRIPTION = """\
+Write a valid, indexed copy of a damaged log (a killed recorder's file, a cut or corrupted
+file) with every chunk that is still whole: at damage it goes on at the next whole chunk whose
+CRC checks. Prints the chunks and messages kept and each byte range lost.
+"""
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("log", help="start/stop batches, merge, info, recover",
@@ -27,27 +50,39 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     s = cmds.add_parser("start", help="start a batch on every recorder")
     s.add_argument("--batch", default="", help="batch name (default: the UTC time)")
-    s.add_argument("--wait", type=float, default=2.5, metavar="S",
-                   help="list the recorders that confirm within S seconds (default 2.5; 0: don't)")
+    s.add_argument("--wait", type=non_negative, default=2.5, metavar="S",
+                   help="list the recorders that confirm within S seconds; none: exit 1 (default "
+                        "2.5; 0: don't wait)")
     add_bus_args(s)
     s.set_defaults(func=control)
     s = cmds.add_parser("stop", help="stop every recorder")
-    s.add_argument("--wait", type=float, default=2.5, metavar="S",
-                   help="list the recorders that confirm within S seconds (default 2.5; 0: don't)")
+    s.add_argument("--wait", type=non_negative, default=2.5, metavar="S",
+                   help="list the recorders that confirm within S seconds; none: exit 1 (default "
+                        "2.5; 0: don't wait)")
     add_bus_args(s)
     s.set_defaults(func=control, batch="")
 
-    s = cmds.add_parser("merge", help="merge one batch into a single time-ordered file")
+    s = cmds.add_parser("merge", help="merge one batch into a single time-ordered file",
+                        description=MERGE_DESCRIPTION,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("batch_dir", metavar="BATCH_DIR", help="folder of the batch's .mcap files")
     s.add_argument("-o", "--output", required=True, metavar="FILE", help="merged file to write")
+    s.add_argument("--force", action="store_true",
+                   help="overwrite FILE if it exists (never one of the batch's own files)")
     s.add_argument("--compression", choices=["zstd", "lz4", "none"], default="zstd")
     s.set_defaults(func=merge)
 
-    s = cmds.add_parser("info", help="topics, counts, rates, duration and time range")
+    s = cmds.add_parser("info", help="topics, counts, rates, duration and time range",
+                        description=INFO_DESCRIPTION,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("files", nargs="+", metavar="FILE")
+    s.add_argument("--no-check", dest="check", action="store_false",
+                   help="trust the summary: do not decompress the chunks to check their CRCs")
     s.set_defaults(func=info)
 
-    s = cmds.add_parser("recover", help="make a valid file from one a killed recorder left")
+    s = cmds.add_parser("recover", help="make a valid file from one a killed recorder left",
+                        description=RECOVER_DESCRIPTION,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("file", metavar="FILE")
     s.add_argument("-o", "--output", metavar="OUT",
                    help="file to write (default: FILE with .recovered.mcap)")
@@ -55,6 +90,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def control(args: argparse.Namespace) -> int:
+    import sys
     import threading
     import time
 
@@ -82,6 +118,7 @@ def control(args: argparse.Namespace) -> int:
                 confirmed[st.module] = st.computer
 
     with bus_from_args(args) as bus:
+        where = ", ".join(bus.config.connect) or "this session"
         sub = bus.session.declare_subscriber("dex/status/*", on_status)
         pub = bus.publisher("dex/control/log")
         time.sleep(0.3)  # let the session find the recorders before the first put
@@ -90,7 +127,8 @@ def control(args: argparse.Namespace) -> int:
             time.sleep(0.1)
         time.sleep(max(0.0, args.wait - 0.5))  # statuses come once a second
         sub.undeclare()
-    print(f"started batch {batch}" if start else "stopped recording")
+    print(f"asked every recorder to start batch {batch}" if start else
+          "asked every recorder to stop")
     if args.wait > 0:
         with lock:
             names = sorted(confirmed)
@@ -98,31 +136,40 @@ def control(args: argparse.Namespace) -> int:
             print(f"{len(names)} recorder(s) confirmed: " + ", ".join(
                 f"{n} ({confirmed[n] or '?'})" for n in names))
         else:
-            print(f"no recorder confirmed within {args.wait:g} s (is one running and connected?)")
+            # Nothing heard the command, as far as we can tell: not a success.
+            print(f"error: no recorder confirmed within {args.wait:g} s on {where}: is a "
+                  "session with a recorder running there (`dexlaunch up`), and is this the "
+                  "endpoint of its launcher (--connect)?", file=sys.stderr)
+            return 1
+    else:
+        print(f"(--wait 0: not waiting to hear from the recorders on {where})")
     return 0
 
 
 def merge(args: argparse.Namespace) -> int:
+    import sys
     from pathlib import Path
 
     from logs.cliutil import fail, warn
-    from logs.merge import batch_files, merge
-    from logs.reader import LogOpenError
+    from logs.merge import MergeRefused, merge_batch
 
     d = Path(args.batch_dir)
     if not d.is_dir():
         return fail(f"{d}: not a folder")
-    files = batch_files(d)
-    if not files:
-        return fail(f"{d}: no .mcap files in the batch folder")
     try:
-        res = merge(files, args.output, args.compression)
-    except (LogOpenError, OSError) as exc:
+        res = merge_batch(d, args.output, args.compression, force=args.force)
+    except MergeRefused as exc:
+        return fail(str(exc))
+    except OSError as exc:
         return fail(str(exc), 1)
+    for note in res.notes:
+        print(f"note: {note}", file=sys.stderr)
+    for path in res.skipped:
+        warn(f"{path}; left out of the merge")
     for dmg in res.damage:
         warn(f"{dmg}; merged what was readable")
     print(f"merged {res.messages} messages from {len(res.files)} files into {res.out}")
-    return 1 if res.damage else 0
+    return 1 if res.damage or res.skipped else 0
 
 
 def info(args: argparse.Namespace) -> int:
@@ -133,13 +180,15 @@ def info(args: argparse.Namespace) -> int:
     code = 0
     for path in args.files:
         try:
-            i = log_info(path)
+            i = log_info(path, check=args.check)
         except LogOpenError as exc:
             code = max(code, fail(str(exc)))
             continue
         print(format_info(i))
         if i.damage:
-            warn(f"{path}: {i.damage}; counted up to there")
+            how = ("the counts are the summary's, damaged chunks included; `dexlaunch log "
+                   "recover` keeps the intact ones") if i.indexed else "counted up to there"
+            warn(f"{path}: {i.damage}; {how}")
             code = max(code, 1)
     return code
 
@@ -156,7 +205,12 @@ def recover(args: argparse.Namespace) -> int:
         res = recover(args.file, out)
     except (LogOpenError, ValueError, OSError) as exc:
         return fail(str(exc), 2 if isinstance(exc, (LogOpenError, ValueError)) else 1)
-    print(f"recovered {res.messages} messages in {res.chunks} complete chunks into {res.out}")
-    if res.damage:
-        print(f"  the input {res.damage}; everything after that was lost")
+    of = f" of the {res.indexed_chunks} in its index" if res.indexed_chunks is not None else ""
+    print(f"recovered {res.messages} messages in {res.chunks} complete chunks{of} into {res.out}")
+    for a, b, why in res.lost:
+        print(f"  lost bytes {a}-{b} of the input ({b - a} bytes): {why}")
+    if res.damage and not res.lost:
+        print(f"  the input {res.damage}")
+    if res.orphans:
+        print(f"  {res.orphans} messages left out: their channel was defined in a lost chunk")
     return 0

@@ -11,7 +11,12 @@ go to OUT (MCAP). Two runs give byte-identical files: the regression test of an 
 like openpilot's process_replay.
 
 --compare diffs the outputs against those recorded in FILE (or in REF), message by message,
-with numeric tolerances, and prints where they differ (exit 1 if they do).
+with numeric tolerances, and prints where they differ (exit 1 if they do). OUT must be neither
+an input nor REF (exit 2).
+
+A damaged or truncated FILE is replayed up to its damage (the replay stops there, steps too)
+with a warning naming the file and byte: exit 1. A damaged REF is compared up to its damage,
+with a warning: exit 1. A FILE that is not MCAP is an error (exit 2).
 
 MODULE is an entry point package.module:Class, or a module's name in --manifest (its entry,
 params, remaps and timeouts are used).
@@ -79,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
 
     from logs.cliutil import fail, warn
     from logs.compare import compare
-    from logs.reader import LogOpenError, LogReader
+    from logs.reader import LogOpenError, LogReader, same_file
     from logs.replay import Replay, replay_metadata, write_outputs
     from topics.runtime import EntryError, Module, load_entry
 
@@ -99,6 +104,13 @@ def run(args: argparse.Namespace) -> int:
         return fail(f"parameters of {entry}: {exc}")
     import asyncio
 
+    refs = [args.compare] if args.compare else args.files
+    if args.output:
+        for path in [*args.files, *(refs if args.compare is not None else [])]:
+            if same_file(path, args.output):
+                what = "an input" if path in args.files else "the --compare reference"
+                return fail(f"-o {args.output} is {what} ({path}): replay would write over it "
+                            "(and compare its outputs with themselves); write OUT elsewhere")
     t = time.perf_counter()
     try:
         rep = Replay(cls, args.files, name=name, params=params, remaps=remaps, timeouts=timeouts)
@@ -110,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
         warn(f"{d}; replayed up to there")
     print(f"replayed {entry}: {res.inputs} inputs, {res.steps} steps, {len(res.outputs)} outputs "
           f"in {dt:.2f} s; {res.errors} errors, {res.malformed} malformed inputs")
+    code = 1 if res.errors or res.damage else 0
     if args.output:
         try:
             write_outputs(res.outputs, args.output, replay_metadata(entry, args.files, params))
@@ -117,22 +130,32 @@ def run(args: argparse.Namespace) -> int:
             return fail(str(exc), 1)
         print(f"wrote {args.output}")
     if args.compare is None:
-        return 1 if res.errors else 0
-    refs = [args.compare] if args.compare else args.files
+        return code
     topics = {o.topic for o in res.outputs} | rep.output_topics
     want: list[tuple[str, int, bytes]] = []
+    stop = res.stopped_at
     try:
         for path in refs:
             with LogReader(path) as r:
                 want += [(m.topic, m.log_time, m.data) for m in r.messages(keep=topics.__contains__)]
+                if r.damage:
+                    if args.compare:  # a damaged input was warned about already
+                        warn(f"{path}: {r.damage}; compared up to there")
+                    code = 1
+                    if r.damage_time is not None:
+                        stop = r.damage_time if stop is None else min(stop, r.damage_time)
     except LogOpenError as exc:
         return fail(str(exc))
     want.sort(key=lambda x: x[1])
-    diffs = compare([(o.topic, o.log_time, o.data) for o in res.outputs], want, topics,
-                    atol=args.atol, rtol=args.rtol, ignore=args.ignore)
+    got = [(o.topic, o.log_time, o.data) for o in res.outputs]
+    if stop is not None:  # compare only where both sides are whole
+        got = [g for g in got if g[1] < stop]
+        want = [w for w in want if w[1] < stop]
+        print(f"compared up to log time {stop} (the damage)")
+    diffs = compare(got, want, topics, atol=args.atol, rtol=args.rtol, ignore=args.ignore)
     if not diffs:
         print(f"outputs match the reference on {len(topics)} topic(s)")
-        return 0
+        return code
     print(f"{len(diffs)} difference(s):")
     for d in diffs[: args.max_diffs]:
         print(f"  {d}")

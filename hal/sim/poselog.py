@@ -1,6 +1,11 @@
 """Runs on disk: MCAP files as the logs module writes them (msgpack codec envelopes; schema =
 the message's SCHEMA) and a plain JSON list of poses. `read_true_poses` takes either, so
 `dexlaunch eval` scores a recorded live run and an offline lockstep run alike.
+
+MCAP files are read with the logs' own damage-tolerant reader (`logs/reader.py`, as `log info`
+and `play` read them): a killed recorder's file (no summary) or one with a damaged chunk gives
+what was readable before the damage, and the damage (file, byte, reason) is reported to the
+caller, who says so (docs/logs.md "What can be lost").
 """
 
 from __future__ import annotations
@@ -10,7 +15,6 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TypeVar
 
-from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from topics.codec import DecodeError, decode, encode
@@ -47,52 +51,70 @@ def write_json(path: Path, poses: Iterable[TruePose]) -> None:
     path.write_text(json.dumps([p.model_dump(mode="json") for p in poses]))
 
 
-def read_true_poses(path: Path, topic: str = TRUTH_TOPIC) -> list[TruePose]:
-    """TruePose messages of a run file (.mcap, or a JSON list of TruePose objects)."""
-    path = Path(path)
+def _check_file(path: Path) -> None:
+    if path.is_dir():
+        raise LogError(f"{path}: is a directory, not a run file")
     if not path.is_file():
         raise LogError(f"{path}: no such file")
+
+
+def read_true_poses(path: Path, topic: str = TRUTH_TOPIC,
+                    damage: list[str] | None = None) -> list[TruePose]:
+    """TruePose messages of a run file (.mcap, or a JSON list of TruePose objects). A damaged
+    MCAP file gives the poses before the damage, and `damage` (if given) gets its description."""
+    path = Path(path)
+    _check_file(path)
     if path.suffix.lower() == ".json":
         try:
             return [TruePose.model_validate(d) for d in json.loads(path.read_text())]
         except (ValueError, TypeError) as exc:
             raise LogError(f"{path}: not a JSON list of TruePose objects ({str(exc).splitlines()[0]})") from None
-    out, bad = _decoded(path, TruePose, lambda t: t == topic)
+    hurt: list[str] = []
+    out, bad = _decoded(path, TruePose, lambda t: t == topic, hurt)
+    if damage is not None:
+        damage.extend(hurt)
     if not out:
-        raise LogError(f"{path}: no {topic} messages" + (f" ({bad} could not be decoded)" if bad else ""))
+        why = [f"{bad} could not be decoded"] if bad else []
+        why += [f"the file {d}" for d in hurt]
+        raise LogError(f"{path}: no {topic} messages" + (f" ({'; '.join(why)})" if why else ""))
     return out
 
 
-def _decoded(path: Path, model: type[M], wanted: Callable[[str], bool]) -> tuple[list[M], int]:
+def _decoded(path: Path, model: type[M], wanted: Callable[[str], bool],
+             damage: list[str] | None = None) -> tuple[list[M], int]:
     """The `model` messages of the MCAP file's topics that `wanted` accepts, in log order, and
-    how many did not decode. A damaged file gives what was read before the damage; LogError
-    if nothing could be read."""
+    how many did not decode. A damaged file gives what was read before the damage, and the
+    damage ("damaged chunk at byte N: why") goes into `damage`; LogError for a file that is not
+    MCAP at all."""
+    from logs.reader import READ_ERRORS, LogOpenError, LogReader  # the damage-tolerant reader
+
     out: list[M] = []
     bad = 0
     try:
-        with open(path, "rb") as f:
-            reader = make_reader(f)
-            summary = reader.get_summary()  # None for a file cut short: then read it all
-            if summary is None:
-                messages = (m for m in reader.iter_messages() if wanted(m[1].topic))
-            else:
-                topics = [ch.topic for ch in summary.channels.values() if wanted(ch.topic)]
-                messages = reader.iter_messages(topics=topics) if topics else iter(())
-            for _schema, _channel, message in messages:
+        with LogReader(str(path)) as reader:
+            for rec in reader.messages(keep=wanted):
                 try:
-                    out.append(decode(model, message.data))
+                    out.append(decode(model, rec.data))
                 except DecodeError:
                     bad += 1
-    except Exception as exc:  # the mcap reader raises several types on a damaged file
+            hurt = reader.damage
+    except LogOpenError as exc:
+        raise LogError(str(exc)) from None  # names the file: "F: not an MCAP file (...)"
+    except READ_ERRORS as exc:  # the reader stops at damage itself; this is a last resort
+        hurt = f"could not be read past message {len(out) + bad} ({type(exc).__name__}: {exc})"
         if not out:
-            raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+            raise LogError(f"{path}: not a readable MCAP file ({hurt})") from None
+    if hurt and damage is not None:
+        damage.append(hurt)
     return out, bad
 
 
-def read_line_reports(path: Path) -> list[LineReport]:
+def read_line_reports(path: Path, damage: list[str] | None = None) -> list[LineReport]:
     """Every detector report (dex/detect/*/lines) of an MCAP run file, in log order; none for a
-    JSON file of poses. Reports that do not decode are skipped."""
+    JSON file of poses. Reports that do not decode are skipped; a damaged file gives those
+    before the damage, described in `damage`."""
     path = Path(path)
     if path.suffix.lower() == ".json":
         return []
-    return _decoded(path, LineReport, lambda t: t.startswith("dex/detect/") and t.endswith("/lines"))[0]
+    return _decoded(path, LineReport,
+                    lambda t: t.startswith("dex/detect/") and t.endswith("/lines"), damage)[0]

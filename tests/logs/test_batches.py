@@ -47,7 +47,7 @@ def test_log_start_stop_drives_every_recorder_then_merge(hub, procs, publishers,
     assert wait_until(lambda: all("100 msgs" in latest_message(statuses, f"rec_{c}")
                                   for c in ("pcA", "pcB")), 10)
     r = dexlaunch("log", "stop", "--connect", ep, "--wait", "0")
-    assert r.returncode == 0 and "stopped" in r.stdout
+    assert r.returncode == 0 and "asked every recorder to stop" in r.stdout
     assert wait_until(lambda: all(latest_message(statuses, f"rec_{c}") == "idle"
                                   for c in ("pcA", "pcB")), 10)
     files = sorted(p.name for p in (tmp_path / "curve1").iterdir())
