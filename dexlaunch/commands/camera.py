@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 SPEC_HELP = """\
@@ -45,7 +46,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     grab.add_argument("-o", "--output", required=True, metavar="FILE", help="image to write, e.g. frame.png")
     grab.add_argument("--skip", type=int, default=0, metavar="N",
                       help="frames to drop first, so auto exposure can settle (default 0)")
-    grab.add_argument("--timeout", type=float, default=5.0, metavar="S", help="seconds to wait for a frame (default 5)")
+    grab.add_argument("--timeout", type=float, default=5.0, metavar="S",
+                      help="seconds to wait for each frame (default 5); a recording whose next "
+                           "frame is due later fails after S s (exit 1)")
     grab.set_defaults(func=_grab)
 
 
@@ -106,12 +109,18 @@ def _grab(args: argparse.Namespace) -> int:
     if not out.suffix:
         print(f"error: -o {out}: give the image a suffix such as .png", file=sys.stderr)
         return 2
-    if args.skip < 0 or args.timeout <= 0:
-        print("error: --skip must be >= 0 and --timeout > 0", file=sys.stderr)
+    if args.skip < 0:
+        print(f"error: --skip must be >= 0, not {args.skip}", file=sys.stderr)
         return 2
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        print(f"error: --timeout must be a finite number of seconds > 0, not {args.timeout:g}",
+              file=sys.stderr)
+        return 2
+    from hal.camera.files.timestamps import TimestampFileError
+
     try:
         cam = open_camera(args.spec)
-    except SpecError as exc:
+    except (SpecError, TimestampFileError) as exc:  # bad input: the spec, or its sidecar file
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except CameraError as exc:

@@ -45,11 +45,24 @@ def summarise(value):
 def run(args: argparse.Namespace) -> int:
     import asyncio
     import json
+    import math
     import sys
 
     from dexlaunch.commands._connect import open_bus
+    from dexlaunch.commands.pub import check_endpoints
     from topics import registry
 
+    bad = None
+    if args.count < 0:
+        bad = f"--count must be >= 0 (0 = no limit), not {args.count}"
+    elif not math.isfinite(args.timeout) or args.timeout < 0:
+        bad = f"--timeout must be a finite number of seconds >= 0 (0 = wait for ever), " \
+              f"not {args.timeout:g}"
+    else:
+        bad = check_endpoints(args)
+    if bad:
+        print(f"error: {bad}", file=sys.stderr)
+        return 2
     try:
         spec = registry.lookup(args.topic)
     except registry.UnknownTopic as exc:

@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
+import sys
+from typing import Any
 
 from dexlaunch.commands._connect import add_connect
+
+#: How long to wait for the session to learn of a subscriber before the first message.
+MATCH_WAIT_S = 1.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -12,20 +18,108 @@ def register(sub: argparse._SubParsersAction) -> None:
         "pub", help="publish a message given as YAML or JSON",
         description="Validates MESSAGE (YAML or JSON, e.g. '{latitude: 41.5, longitude: -81.6, "
                     "heading: 90}') against TOPIC's registry model and publishes it. `stamp` "
-                    "defaults to now and `source` to 'dexlaunch-pub'. A bad message is refused "
-                    "with the field that is wrong, and nothing is sent.",
+                    "defaults to now and `source` to 'dexlaunch-pub'. A bad message (a wrong "
+                    "value, a field the model does not have, a key given twice) is refused with "
+                    "the field that is wrong, and nothing is sent. When no subscriber of TOPIC "
+                    f"is reached within {MATCH_WAIT_S:g} s it says so and exits 1.",
     )
     p.add_argument("topic", help="concrete key, e.g. dex/vehicle/state")
     p.add_argument("message", help="the message fields as YAML or JSON")
     add_connect(p)
-    p.add_argument("--rate", type=float, default=0.0, help="publish at HZ (default: once)")
+    p.add_argument("--rate", type=float, default=0.0,
+                   help="publish at HZ (default: the --count messages back to back)")
     p.add_argument("--count", type=int, default=1,
                    help="messages to send (default 1; 0 = until Ctrl-C when --rate is given)")
     p.set_defaults(func=run)
 
 
+def _fail(msg: str) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+def unknown_fields(obj: Any, data: Any, path: tuple[Any, ...] = ()) -> list[tuple[str, type]]:
+    """Keys of `data` (the input) that the validated `obj` has no field for, at any depth: the
+    models ignore extra fields (an old reader accepts a newer minor version), but a person
+    typing a message wants to hear of a typo. Each is (dotted path, the model it is not in)."""
+    from pydantic import BaseModel
+
+    out: list[tuple[str, type]] = []
+    if isinstance(obj, BaseModel) and isinstance(data, dict):
+        fields = type(obj).model_fields
+        for k, v in data.items():
+            if k not in fields:
+                out.append((".".join(str(p) for p in (*path, k)), type(obj)))
+            else:
+                out += unknown_fields(getattr(obj, k), v, (*path, k))
+    elif isinstance(obj, (list, tuple)) and isinstance(data, list):
+        for i, (o, d) in enumerate(zip(obj, data, strict=False)):
+            out += unknown_fields(o, d, (*path, i))
+    elif isinstance(obj, dict) and isinstance(data, dict):
+        for k, v in data.items():
+            if k in obj:
+                out += unknown_fields(obj[k], v, (*path, k))
+    return out
+
+
+def too_big(obj: Any, path: tuple[Any, ...] = ()) -> list[tuple[str, int]]:
+    """Integers the wire (msgpack: int64 or uint64) cannot carry, with their field."""
+    from pydantic import BaseModel
+
+    if isinstance(obj, bool):
+        return []
+    if isinstance(obj, int):
+        return [] if -(2**63) <= obj < 2**64 else [(".".join(map(str, path)), obj)]
+    if isinstance(obj, BaseModel):
+        return [b for k in type(obj).model_fields for b in too_big(getattr(obj, k), (*path, k))]
+    if isinstance(obj, (list, tuple)):
+        return [b for i, v in enumerate(obj) for b in too_big(v, (*path, i))]
+    if isinstance(obj, dict):
+        return [b for k, v in obj.items() for b in too_big(v, (*path, k))]
+    return []
+
+
+def parse_fields(text: str) -> Any:
+    """MESSAGE as YAML, refusing a key given twice (PyYAML keeps the last one silently)."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
+        seen: dict[Any, str] = {}
+        for knode, _v in node.value:
+            key = loader.construct_object(knode, deep=True)
+            try:
+                first = seen.get(key)
+            except TypeError:
+                continue  # an unhashable key: construct_mapping says so below
+            if first is not None:
+                raise yaml.MarkedYAMLError(
+                    problem=f"duplicate key {key!r} (first given at {first})",
+                    problem_mark=knode.start_mark)
+            mark = knode.start_mark
+            seen[key] = f"line {mark.line + 1} column {mark.column + 1}"
+        return loader.construct_mapping(node, deep=True)
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+def check_endpoints(args: argparse.Namespace) -> str | None:
+    """A malformed --connect endpoint (e.g. port 99999), said before anything else is done."""
+    from dexlaunch.commands._connect import endpoints
+    from dexlaunch.manifest.model import check_endpoint
+
+    for ep in endpoints(args):
+        try:
+            check_endpoint(ep, allow_any_port=False)
+        except ValueError as exc:
+            return f"--connect: {exc}"
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
-    import sys
     import time
 
     import yaml
@@ -33,23 +127,31 @@ def run(args: argparse.Namespace) -> int:
 
     from topics import registry
 
+    if args.count < 0:
+        return _fail(f"--count must be >= 0 (0 = until Ctrl-C with --rate), not {args.count}")
+    if not math.isfinite(args.rate) or args.rate < 0:
+        return _fail(f"--rate must be a finite number of Hz >= 0, not {args.rate:g}")
+    if args.count == 0 and not args.rate:
+        return _fail("--count 0 (until Ctrl-C) needs --rate")
+    bad_ep = check_endpoints(args)
+    if bad_ep:
+        return _fail(bad_ep)
     if "*" in args.topic:
-        print(f"error: publish to a concrete key, not the pattern {args.topic!r}", file=sys.stderr)
-        return 2
+        return _fail(f"publish to a concrete key, not the pattern {args.topic!r}")
     try:
         spec = registry.lookup(args.topic)
     except registry.UnknownTopic as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc))
     try:
-        fields = yaml.safe_load(args.message)
-    except yaml.YAMLError as exc:
-        print(f"error: MESSAGE is not YAML/JSON: {exc}", file=sys.stderr)
-        return 2
+        fields = parse_fields(args.message)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        where = f" line {mark.line + 1} column {mark.column + 1}" if mark else ""
+        return _fail(f"MESSAGE{where}: {exc.problem or exc}")
+    except (yaml.YAMLError, RecursionError) as exc:
+        return _fail(f"MESSAGE is not YAML/JSON: {exc}")
     if not isinstance(fields, dict):
-        print(f"error: MESSAGE must be a mapping of fields, not {type(fields).__name__}",
-              file=sys.stderr)
-        return 2
+        return _fail(f"MESSAGE must be a mapping of fields, not {type(fields).__name__}")
     fields.setdefault("source", "dexlaunch-pub")
     stamped = "stamp" not in fields
     try:
@@ -60,27 +162,52 @@ def run(args: argparse.Namespace) -> int:
             print(f"error: {spec.model.__name__} field {where}: {err['msg']} "
                   f"(got {err.get('input')!r})", file=sys.stderr)
         return 2
+    except RecursionError:
+        return _fail("MESSAGE holds a value that contains itself (a recursive alias)")
+    extra = unknown_fields(msg, fields)
+    for name, model in extra:
+        print(f"error: {spec.model.__name__} field {name}: unknown field (the fields of "
+              f"{model.__name__}: {', '.join(model.model_fields)})", file=sys.stderr)
+    if extra:
+        return 2
+    for name, value in too_big(msg):
+        print(f"error: {spec.model.__name__} field {name}: too large for the wire (64-bit "
+              f"integers) (got {value})", file=sys.stderr)
+    if too_big(msg):
+        return 2
 
-    from dexlaunch.commands._connect import open_bus
+    from dexlaunch.commands._connect import endpoints, open_bus
 
+    where = ", ".join(endpoints(args))
     bus = open_bus(args)
+    reached = False
+    n = 0
     try:
         pub = bus.publisher(args.topic, spec.model)
-        pub.wait_matched(1.0)  # a put before the subscribers are known reaches nobody
-        n = 0
-        period = 1.0 / args.rate if args.rate > 0 else 0.0
-        nxt = time.monotonic()
-        while True:
-            if stamped:
-                msg = msg.model_copy(update={"stamp": time.time_ns()})
-            pub.put(msg)
-            n += 1
-            if (args.count and n >= args.count) or not period:
-                break
-            nxt += period
-            time.sleep(max(0.0, nxt - time.monotonic()))
-        time.sleep(0.1)  # flush before the session closes
+        # A put before the subscribers are known reaches nobody.
+        reached = pub.wait_matched(MATCH_WAIT_S)
+        if reached or args.rate:  # at a rate, a subscriber that comes later still gets some
+            period = 1.0 / args.rate if args.rate else 0.0
+            nxt = time.monotonic()
+            while True:
+                if stamped:
+                    msg = msg.model_copy(update={"stamp": time.time_ns()})
+                pub.put(msg)
+                n += 1
+                reached = reached or pub.matched
+                if args.count and n >= args.count:
+                    break
+                if period:
+                    nxt += period
+                    time.sleep(max(0.0, nxt - time.monotonic()))
+            time.sleep(0.1)  # flush before the session closes
+    except KeyboardInterrupt:
+        pass
     finally:
         bus.close()
+    if not reached:
+        print(f"warning: no subscriber of {args.topic} was reached on {where} within "
+              f"{MATCH_WAIT_S:g} s; {n} sent", file=sys.stderr)
+        return 1
     print(f"published {n} {spec.model.__name__} on {args.topic}", file=sys.stderr)
     return 0

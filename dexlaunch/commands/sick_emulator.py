@@ -45,6 +45,40 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def link_problem(link: str) -> str | None:
+    """What is wrong with --link before a pty is made (a regular file there is refused later,
+    by PtyLink, which must not replace it)."""
+    from pathlib import Path
+
+    if not link.strip():
+        return "--link is empty; give the path of the symlink to create, e.g. /tmp/lms"
+    path = Path(link)
+    if link.endswith("/") or not path.name:
+        return f"--link {link!r}: give a file path for the symlink, not a folder"
+    if path.is_dir() and not path.is_symlink():
+        return f"--link {link!r}: is a folder; give a path for the symlink inside it"
+    folder = path.parent
+    if not folder.exists():
+        return f"--link {link!r}: the folder {str(folder)!r} does not exist"
+    if not folder.is_dir():
+        return f"--link {link!r}: {str(folder)!r} is not a folder"
+    return None
+
+
+def numbers_problem(args: argparse.Namespace) -> str | None:
+    import math
+
+    for opt, value in (("--mode-change-s", args.mode_change_s), ("--height", args.height),
+                       ("--pitch", args.pitch)):
+        if not math.isfinite(value):
+            return f"{opt} {value}: not a finite number"
+    if args.mode_change_s < 0:
+        return f"--mode-change-s {args.mode_change_s} is negative"
+    if args.seed < 0:
+        return f"--seed {args.seed} is negative"
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
     import signal
     import threading
@@ -57,6 +91,10 @@ def run(args: argparse.Namespace) -> int:
     from hal.sick.emulator.runner import Emulator
     from hal.sick.emulator.scene import RecordedScans, RoadScene, ScanSource
 
+    bad = link_problem(args.link) or numbers_problem(args)
+    if bad:
+        print(f"sick-emulator: {bad}", file=sys.stderr)
+        return 2
     try:
         faults = Faults.parse(args.faults)
     except FaultSpecError as exc:
@@ -71,9 +109,6 @@ def run(args: argparse.Namespace) -> int:
         except ValueError as exc:
             print(f"sick-emulator: --scene: {exc}", file=sys.stderr)
             return 2
-    if args.mode_change_s < 0:
-        print(f"sick-emulator: --mode-change-s {args.mode_change_s} is negative", file=sys.stderr)
-        return 2
     device = LmsDevice(baud=args.baud,
                        timing=replace(Timing(), mode_change_s=args.mode_change_s))
     stop = threading.Event()

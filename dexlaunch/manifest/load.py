@@ -76,13 +76,14 @@ def validate_parts(tree: LocDict) -> tuple[Manifest | None, Placed, list[Problem
             elif isinstance(obj, Recorder):
                 placed.append((obj.as_module(), (key, i)))
     head = {k: v for k, v in tree.items() if k not in PARTS}
-    if tree.get("computers") and not good["computers"]:
+    not_lists = {k for k in PARTS if k in tree and not isinstance(tree[k], list)}
+    if isinstance(tree.get("computers"), list) and tree["computers"] and not good["computers"]:
         good["computers"] = list(tree["computers"])  # re-reported below; keeps lines right
     try:
         man = Manifest.model_validate({**head, **good})
     except ValidationError as exc:
-        parts_bad = [e for e in pydantic_problems(exc, tree) if e.where.split("[")[0]
-                     not in PARTS or e.where in PARTS]
+        parts_bad = [e for e in pydantic_problems(exc, tree) if (e.where.split("[")[0]
+                     not in PARTS or e.where in PARTS) and e.where not in not_lists]
         return None, placed, problems + parts_bad
     return man, placed, problems
 
@@ -92,13 +93,15 @@ def check_structure(placed: Placed, tree: Any) -> list[Problem]:
     problems: list[Problem] = []
     mods = placed
     comps = [(i, c) for i, c in enumerate(tree.get("computers") or [])
-             if isinstance(c, dict) and isinstance(c.get("name"), str)]
+             if isinstance(c, dict) and isinstance(c.get("name"), str)] \
+        if isinstance(tree.get("computers"), list) else []
     problems += _duplicates([(c["name"], ("computers", i, "name")) for i, c in comps],
                             "computer", tree)
     problems += _duplicates([(m.name, (*p, "name") if p[0] == "modules" else (*p, "computer"))
                              for m, p in mods], "module", tree)
     hosts = [(h, ("computers", i, "hostnames", j)) for i, c in comps
-             for j, h in enumerate(c.get("hostnames") or []) if isinstance(h, str)]
+             if isinstance(c.get("hostnames"), list)
+             for j, h in enumerate(c["hostnames"]) if isinstance(h, str)]
     problems += _duplicates(hosts, "host", tree)
     known = list(dict.fromkeys(c["name"] for _i, c in comps))
     for m, path in mods:

@@ -19,7 +19,9 @@ RECORDER_ENTRY = "logs.recorder:Recorder"
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # No infinities or NaN in any float: `grace_s: 1e999` (YAML reads it as text, pydantic as
+    # inf) would otherwise mean "wait forever".
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 def check_endpoint(ep: str, *, allow_any_port: bool) -> str:

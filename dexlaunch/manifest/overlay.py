@@ -37,14 +37,14 @@ def merge_keyed(base: LocList, over: LocList, key: str, problems: list[Problem])
     out = LocList(over.loc)
     index: dict[Any, int] = {}
     for item, loc in zip(base, base.locs, strict=True):
-        if isinstance(item, LocDict) and key in item:
+        if isinstance(item, LocDict) and isinstance(item.get(key), str):
             index[item[key]] = len(out)
         out.append(item)
         out.locs.append(loc)
     removed: set[int] = set()
     for item, loc in zip(over, over.locs, strict=True):
         name = item.get(key) if isinstance(item, LocDict) else None
-        if name is not None and name in index and index[name] not in removed:
+        if isinstance(name, str) and name in index and index[name] not in removed:
             i = index[name]
             if item.get("remove") is True:
                 removed.add(i)
@@ -52,8 +52,8 @@ def merge_keyed(base: LocList, over: LocList, key: str, problems: list[Problem])
             out[i] = merge(out[i], item)
             out.locs[i] = loc
         elif isinstance(item, LocDict) and item.get("remove") is True:
-            problems.append(Problem(loc, f"{key} {name!r}", "remove: nothing of that name to remove",
-                                    name, True))
+            problems.append(Problem(loc, f"{key} {name!r}", "remove: nothing of that name to "
+                                    "remove", name, True))
         else:
             out.append(item)
             out.locs.append(loc)
@@ -90,10 +90,11 @@ def load_tree(path: Path, problems: list[Problem], depth: int = 0,
         problems.append(Problem(getattr(doc, "loc", None), "", "a manifest is a mapping "
                                 "(session:, computers:, modules:, ...)"))
         return LocDict(getattr(doc, "loc", None))
+    check_removes(doc, problems)
     includes = doc.pop("include", None)
     inc_loc = doc.locs.pop("include", doc.loc)
     if includes is None:
-        return doc
+        return finish(doc, problems) if depth == 0 else doc
     if isinstance(includes, str):
         one = includes
         includes = LocList(inc_loc)
@@ -106,16 +107,75 @@ def load_tree(path: Path, problems: list[Problem], depth: int = 0,
     merged = LocDict(doc.loc)
     for i, name in enumerate(includes):
         loc = includes.locs[i] if isinstance(includes, LocList) else inc_loc
-        target = (path.parent / str(name)).resolve()
+        if not isinstance(name, str):
+            problems.append(Problem(loc, "include", "must be a file name", name, True))
+            continue
+        if not name.strip():
+            problems.append(Problem(loc, "include", "empty file name", name, True))
+            continue
+        target = (path.parent / name).resolve()
         if target in chain or target == path.resolve() or depth >= MAX_DEPTH:
             problems.append(Problem(loc, "include", "include cycle or too deep", name, True))
+            continue
+        if target.is_dir():
+            problems.append(Problem(loc, "include", "is a folder, not a file", str(target),
+                                    True))
             continue
         if not target.is_file():
             problems.append(Problem(loc, "include", "no such file", str(target), True))
             continue
         sub = load_tree(target, problems, depth + 1, (*chain, path.resolve()))
         merged = overlay(merged, sub, problems)
-    return overlay(merged, doc, problems)
+    out = overlay(merged, doc, problems)
+    return finish(out, problems) if depth == 0 else out
+
+
+def check_removes(doc: LocDict, problems: list[Problem]) -> None:
+    """`remove:` must be `true` and go with the name of the entry it drops.
+
+    A bad one is reported here and left out, so it is not also an "unknown setting".
+    """
+    for part, key in KEYED.items():
+        items = doc.get(part)
+        if not isinstance(items, LocList):
+            continue
+        keep = LocList(items.loc)
+        for i, (item, loc) in enumerate(zip(items, items.locs, strict=True)):
+            if isinstance(item, LocDict) and "remove" in item:
+                value = item["remove"]
+                if value is not True:
+                    problems.append(Problem(item.locs["remove"], f"{part}[{i}].remove",
+                                            "remove must be true (it drops the entry of that "
+                                            f"{key}); leave it out to keep the entry", value,
+                                            True))
+                    del item["remove"]
+                    del item.locs["remove"]
+                elif not isinstance(item.get(key), str):
+                    problems.append(Problem(loc, f"{part}[{i}]", f"remove: true needs the {key} "
+                                            "of the entry to remove", item.get(key),
+                                            key in item))
+                    continue
+            keep.append(item)
+            keep.locs.append(loc)
+        doc[part] = keep
+
+
+def finish(doc: LocDict, problems: list[Problem]) -> LocDict:
+    """The whole manifest: a `remove: true` still there had nothing to remove."""
+    for part, key in KEYED.items():
+        items = doc.get(part)
+        if not isinstance(items, LocList):
+            continue
+        keep = LocList(items.loc)
+        for item, loc in zip(items, items.locs, strict=True):
+            if isinstance(item, LocDict) and item.get("remove") is True:
+                problems.append(Problem(loc, f"{key} {item.get(key)!r}", "remove: nothing of "
+                                        "that name to remove", item.get(key), True))
+                continue
+            keep.append(item)
+            keep.locs.append(loc)
+        doc[part] = keep
+    return doc
 
 
 def apply_defaults(doc: LocDict) -> None:

@@ -14,6 +14,8 @@ from typing import Any
 
 import yaml
 
+MAX_VALUES = 1_000_000  # values in one document, counting every expansion of an alias
+
 
 @dataclass(frozen=True)
 class Loc:
@@ -69,9 +71,15 @@ def load_located(path: Path) -> tuple[Any, list[Problem]]:
     """The document at `path` as LocDict/LocList/scalars, and the problems met reading it."""
     name = str(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         return None, [Problem(None, "", f"cannot read {name}: {exc.strerror or exc}")]
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        return None, [Problem(Loc(name, line), "", "not UTF-8 text",
+                              raw[exc.start:exc.start + 4], True)]
     loader = yaml.SafeLoader(text)
     problems: list[Problem] = []
     try:
@@ -82,6 +90,8 @@ def load_located(path: Path) -> tuple[Any, list[Problem]]:
         return None, [Problem(loc, "", f"YAML syntax: {exc.problem or exc}")]
     except yaml.YAMLError as exc:
         return None, [Problem(Loc(name, 1), "", f"YAML: {exc}")]
+    except RecursionError:
+        return None, [Problem(Loc(name, 1), "", "YAML nested too deeply")]
     finally:
         loader.dispose()
     if node is None:
@@ -90,11 +100,49 @@ def load_located(path: Path) -> tuple[Any, list[Problem]]:
     def here(n: yaml.Node) -> Loc:
         return Loc(name, n.start_mark.line + 1)
 
+    # Aliases make the node graph a DAG, or a cycle (`a: &a [*a]`); a cycle would recurse
+    # forever and a DAG can expand exponentially ("billion laughs"), so both are bounded.
+    open_nodes: set[int] = set()
+    budget = [MAX_VALUES]
+
     def build(n: yaml.Node) -> Any:
+        budget[0] -= 1
+        if budget[0] < 0:
+            if budget[0] == -1:
+                problems.append(Problem(here(n), "", f"more than {MAX_VALUES} values "
+                                        "(aliases expanding too far)"))
+            return None
+        if id(n) in open_nodes:
+            problems.append(Problem(here(n), "", "recursive alias: a value that contains "
+                                    "itself"))
+            return None
+        if isinstance(n, (yaml.MappingNode, yaml.SequenceNode)):
+            open_nodes.add(id(n))
+            try:
+                return build_collection(n)
+            except RecursionError:
+                problems.append(Problem(here(n), "", "YAML nested too deeply"))
+                return None
+            finally:
+                open_nodes.discard(id(n))
+        try:
+            return loader.construct_object(n, deep=True)
+        except yaml.YAMLError as exc:
+            problems.append(Problem(here(n), "", f"YAML value: {exc}"))
+            return None
+
+    def build_collection(n: yaml.Node) -> Any:
         if isinstance(n, yaml.MappingNode):
             out = LocDict(here(n))
             for knode, vnode in n.value:
-                key = loader.construct_object(knode, deep=True)
+                if not isinstance(knode, yaml.ScalarNode):
+                    problems.append(Problem(here(knode), "", "mapping keys must be text"))
+                    continue
+                try:
+                    key = loader.construct_object(knode, deep=True)
+                except yaml.YAMLError as exc:
+                    problems.append(Problem(here(knode), "", f"YAML key: {exc}"))
+                    continue
                 if not isinstance(key, str):
                     problems.append(Problem(here(knode), "", "mapping keys must be text",
                                             key, True))
@@ -105,17 +153,11 @@ def load_located(path: Path) -> tuple[Any, list[Problem]]:
                 out[key] = build(vnode)
                 out.locs[key] = here(vnode)
             return out
-        if isinstance(n, yaml.SequenceNode):
-            seq = LocList(here(n))
-            for item in n.value:
-                seq.append(build(item))
-                seq.locs.append(here(item))
-            return seq
-        try:
-            return loader.construct_object(n, deep=True)
-        except yaml.YAMLError as exc:
-            problems.append(Problem(here(n), "", f"YAML value: {exc}"))
-            return None
+        seq = LocList(here(n))
+        for item in n.value:
+            seq.append(build(item))
+            seq.locs.append(here(item))
+        return seq
 
     return build(node), problems
 

@@ -25,6 +25,12 @@ class CameraDisconnected(CameraError):
     """An open camera stopped delivering frames; reopen it."""
 
 
+class FrameNotDue(CameraDisconnected):
+    """A recording's next frame is not due within the read's timeout (a slow fps=, a gap in
+    its timing). The camera keeps its place: read again, do not reopen it (which would start
+    the recording over)."""
+
+
 class EndOfStream(CameraError):
     """A recording played to its end (and does not loop)."""
 

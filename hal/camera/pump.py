@@ -21,6 +21,7 @@ from hal.camera.errors import (
     CameraError,
     CameraNotFound,
     EndOfStream,
+    FrameNotDue,
 )
 from hal.camera.frame import Frame, to_message
 from hal.camera.pacing import Decimator, LateReads, SequenceGaps
@@ -167,7 +168,10 @@ class CameraPump:
                         self.stats.reconnects += 1
                         lost = False
                     while not stop.is_set():
-                        self.step(cam)
+                        try:
+                            self.step(cam)
+                        except FrameNotDue:
+                            continue  # a slow recording: same place, read again
                 except EndOfStream as exc:
                     self.stats.finished = True
                     self.stats.last_error = str(exc)

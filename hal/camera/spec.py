@@ -12,6 +12,7 @@ with `take()`, which checks names, types and ranges and names the bad part in it
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -69,7 +70,9 @@ def positive_int(default: int | None = None) -> Param:
 
 
 def positive_float(default: float | None = None) -> Param:
-    return Param(float, default, lambda v: v > 0.0, "a positive number")
+    # float() reads "inf", "nan" and "1e400" (inf) too; none of them is a usable value.
+    return Param(float, default, lambda v: math.isfinite(v) and v > 0.0,
+                 "a positive number (not inf or nan)")
 
 
 _BOOLS = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False}

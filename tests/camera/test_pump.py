@@ -133,3 +133,24 @@ def test_node_fps_is_asked_of_devices_only() -> None:
     assert with_fps(parse_spec("v4l2:/dev/video0"), 15).query == {"fps": "15"}
     assert with_fps(parse_spec("v4l2:/dev/video0?fps=30"), 15).query == {"fps": "30"}
     assert with_fps(parse_spec("file:a.avi"), 15).query == {}
+
+
+def test_a_recording_slower_than_the_read_timeout_plays_on_instead_of_starting_over(
+        tmp_path: Path) -> None:
+    # A read that times out on a recording means its next frame is not due yet. Taking it for
+    # a lost camera reopened the recording, so a 2 fps file with a 0.1 s read timeout published
+    # frame 0 over and over.
+    path = write_avi(tmp_path / "slow.avi", 4)
+    out: list[CameraFrame] = []
+    pump = CameraPump(f"file:{path}?fps=4", "c", out.append, encoding="bgr8", read_timeout_s=0.05)
+    stop = threading.Event()
+    t = threading.Thread(target=pump.run, args=(stop,), daemon=True)
+    t.start()
+    try:
+        assert wait_until(lambda: len(out) >= 3, 20)
+    finally:
+        stop.set()
+        t.join(timeout=10)
+    values = [value_of(to_bgr(m.data, m.encoding)) for m in out[:3]]
+    assert values == sorted(set(values)), values  # frames 0, 1, 2: never frame 0 again
+    assert pump.stats.reconnects == 0 and pump.stats.retries == 0

@@ -30,5 +30,6 @@ class Message(BaseModel):
     SCHEMA: ClassVar[str] = "dex.Message"
     VERSION: ClassVar[tuple[int, int]] = (1, 0)
 
-    stamp: int = Field(ge=0, description="capture time of the data, integer nanoseconds")
+    stamp: int = Field(ge=0, le=2**63 - 1,
+                       description="capture time of the data, integer nanoseconds (int64)")
     source: str = Field(default="", description="module or device that produced the message")

@@ -32,6 +32,14 @@ def list_images(pattern: str) -> tuple[Path, list[Path]]:
     return path.parent, [p for p in files if p.is_file()]
 
 
+def truncated_jpeg(path: Path, data: bytes) -> bool:
+    """A JPEG (by its start-of-image marker) that does not end with the end-of-image marker
+    (trailing padding aside): the file was cut short."""
+    if data[:2] != b"\xff\xd8":
+        return False
+    return not data.rstrip(b"\x00\r\n\t ").endswith(b"\xff\xd9")
+
+
 class ImageFolderCamera(PlaybackCamera):
     def __init__(self, spec: CameraSpec) -> None:
         opts = spec.take(PARAMS)
@@ -60,10 +68,20 @@ class ImageFolderCamera(PlaybackCamera):
             self._first = None  # decoded once already, by the size probe
             return first
         path = self.files[index]
-        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            raise CameraDisconnected(f"camera {self.spec.text}: {path} disappeared") from None
+        except OSError as exc:
+            raise CameraError(f"camera {self.spec.text}: cannot read image {path}: "
+                              f"{exc.strerror or exc}") from None
+        if truncated_jpeg(path, data):
+            # libjpeg decodes what is there, pads the rest grey and only warns
+            # ("Premature end of JPEG file"), so cv2 would hand back a broken frame.
+            raise CameraError(f"camera {self.spec.text}: cannot decode image {path}: "
+                              "truncated JPEG (no end-of-image marker)")
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
         if img is None:
-            if not path.is_file():
-                raise CameraDisconnected(f"camera {self.spec.text}: {path} disappeared")
             raise CameraError(f"camera {self.spec.text}: cannot decode image {path}")
         return img
 

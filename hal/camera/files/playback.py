@@ -11,7 +11,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from hal.camera.base import CameraInfo
-from hal.camera.errors import EndOfStream
+from hal.camera.errors import EndOfStream, FrameNotDue
 from hal.camera.files.timeline import Timeline
 from hal.camera.frame import Frame
 from hal.camera.pacing import Pacer
@@ -33,7 +33,8 @@ class CloseSignal:
 
     def wait(self, timeout_s: float) -> bool:
         """True when set (now or during the wait), False after `timeout_s`."""
-        if not self._lock.acquire(True, max(0.0, timeout_s)):
+        # Lock.acquire refuses (OverflowError) a timeout beyond threading.TIMEOUT_MAX.
+        if not self._lock.acquire(True, min(max(0.0, timeout_s), threading.TIMEOUT_MAX)):
             return False
         self._release()  # leave it set for the next wait
         return True
@@ -65,6 +66,7 @@ class PlaybackCamera(ABC):
         self.k = 0
         self.pacer = Pacer(late_ns=timeline.period_ns)
         self._closed = CloseSignal()
+        self._pending: tuple[int, np.ndarray] | None = None  # frame k, decoded, not yet due
         self.info = CameraInfo(0, 0, timeline.fps, PixelEncoding.BGR8, description=spec.text)
 
     @abstractmethod
@@ -74,18 +76,27 @@ class PlaybackCamera(ABC):
         """Called before a loop starts again at index 0."""
 
     def read(self, timeout_s: float = 1.0) -> Frame:
+        """Frame k when it is due; FrameNotDue if that is more than `timeout_s` away (the
+        frame is kept for the next read)."""
         if self.k >= self.timeline.n and not self.loop:
             raise EndOfStream(f"camera {self.spec.text}: end of recording after {self.k} frames")
-        index = self.timeline.index(self.k)
-        if index == 0 and self.k > 0:
-            self._rewind()
-        img = self._load(index)
+        if self._pending is None or self._pending[0] != self.k:
+            index = self.timeline.index(self.k)
+            if index == 0 and self.k > 0:
+                self._rewind()
+            self._pending = (self.k, self._load(index))
+        img = self._pending[1]
         due_ns = time.monotonic_ns()
         if self.pace:
             rel = self.pacer.release(self.timeline.offset_ns(self.k), time.monotonic_ns())
+            limit_s = timeout_s if timeout_s == timeout_s else 0.0  # NaN: no wait
             # Wait on the close signal, not sleep, so close() ends a long wait at once.
-            if rel.wait_ns and self._closed.wait(rel.wait_ns / 1e9):
+            if rel.wait_ns and self._closed.wait(min(rel.wait_ns / 1e9, limit_s)):
                 raise EndOfStream(f"camera {self.spec.text}: closed")
+            if rel.wait_ns / 1e9 > limit_s:
+                raise FrameNotDue(f"camera {self.spec.text}: no frame within {timeout_s:g} s "
+                                  f"(frame {self.k} of the recording is due "
+                                  f"{rel.wait_ns / 1e9:.3g} s after the read)")
             due_ns = rel.due_ns
         recorded = self.timeline.recorded_stamp_ns(self.k)
         if self.stamps == "recorded" and recorded is not None:
@@ -93,6 +104,7 @@ class PlaybackCamera(ABC):
         else:
             stamp = due_ns + (time.time_ns() - time.monotonic_ns())
         frame = Frame(img, PixelEncoding.BGR8, stamp, self.timeline.sequence(self.k))
+        self._pending = None
         self.k += 1
         return frame
 

@@ -21,6 +21,7 @@ from pathlib import Path
 from hal.camera.errors import CameraError
 
 HEADER = "sequence,stamp_ns"
+INT64_MAX = 2**63 - 1  # stamps are int64 ns on the bus (topics/messages/base.py)
 
 
 class TimestampFileError(CameraError, ValueError):
@@ -63,6 +64,9 @@ def parse_timestamps(text: str, name: str = "<timestamps>") -> list[StampRow]:
             raise TimestampFileError(f"{name}:{lineno}: {line!r} is not two integers") from None
         if seq < 0 or stamp < 0:
             raise TimestampFileError(f"{name}:{lineno}: negative value in {line!r}")
+        if seq > INT64_MAX or stamp > INT64_MAX:
+            raise TimestampFileError(f"{name}:{lineno}: {line!r}: beyond a 64-bit integer "
+                                     f"(at most {INT64_MAX})")
         if rows and (seq <= rows[-1].sequence or stamp <= rows[-1].stamp_ns):
             raise TimestampFileError(f"{name}:{lineno}: {line!r} does not increase after the row before")
         rows.append(StampRow(seq, stamp))
@@ -76,9 +80,17 @@ def parse_timestamps(text: str, name: str = "<timestamps>") -> list[StampRow]:
 def read_timestamps(path: Path) -> list[StampRow] | None:
     """The rows of the sidecar at `path`, or None if there is none."""
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except FileNotFoundError:
         return None
+    except OSError as exc:
+        raise TimestampFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise TimestampFileError(f"{path}:{line}: not UTF-8 text (byte "
+                                 f"{raw[exc.start:exc.start + 1]!r})") from None
     return parse_timestamps(text, str(path))
 
 

@@ -6,13 +6,14 @@ else the container's frame rate. Frames come out as BGR, as OpenCV decodes them.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from hal.camera.errors import CameraDisconnected, CameraError, CameraNotFound
-from hal.camera.files.common import PARAMS
+from hal.camera.files.common import FPS_MAX, FPS_MIN, PARAMS
 from hal.camera.files.playback import PlaybackCamera
 from hal.camera.files.timeline import Timeline
 from hal.camera.files.timestamps import read_timestamps, sidecar_for_video
@@ -49,7 +50,9 @@ class VideoFileCamera(PlaybackCamera):
             )
         fps = opts["fps"]
         if fps is None and rows is None:
-            fps = float(self.cap.get(cv2.CAP_PROP_FPS)) or None
+            fps = float(self.cap.get(cv2.CAP_PROP_FPS))
+            if not (math.isfinite(fps) and FPS_MIN <= fps <= FPS_MAX):
+                fps = None  # the container says nothing usable (0, NaN, ...)
             if fps is None:
                 self.cap.release()
                 raise spec.error("fps", f"{self.path} has no frame rate and no sidecar; add ?fps=")

@@ -38,12 +38,15 @@ class Faults:
             if not sep or key not in KINDS:
                 raise FaultSpecError(f"fault {item!r}: expected KIND=P with KIND one of "
                                      f"{', '.join(KINDS)}")
+            if key in values:
+                raise FaultSpecError(f"fault {item!r}: {key} is given twice")
             try:
                 p = float(val)
             except ValueError:
                 raise FaultSpecError(f"fault {item!r}: {val!r} is not a number") from None
-            if not 0.0 <= p <= 1.0:
-                raise FaultSpecError(f"fault {item!r}: probability {p} is outside 0..1")
+            if not 0.0 <= p <= 1.0:  # also refuses nan
+                raise FaultSpecError(f"fault {item!r}: probability {val.strip()} is not a "
+                                     "number from 0 to 1")
             values[key] = p
         return cls(**values)
 
