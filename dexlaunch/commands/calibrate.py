@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from dexlaunch.commands._outputs import number
+
 CAMERA_HELP = """\
 Make a camera calibration YAML (thesis Appendix B) and print its residuals as JSON.
 
@@ -50,13 +52,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                          description=CAMERA_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     cam.add_argument("--points", metavar="PAIRS.csv", help="i,j,x,y point pairs (pixels, metres right, metres ahead)")
     cam.add_argument("--chessboard", metavar="DIR", help="folder of chessboard photos (.jpg, .png)")
-    cam.add_argument("--pattern", default="9x6", help="inner corners of the board, COLSxROWS (default 9x6)")
+    cam.add_argument("--pattern", default="9x6", help="inner corners of the board, COLSxROWS, both > 2 (default 9x6)")
     cam.add_argument("--intrinsics", metavar="CAL.yaml", help="take camera matrix and distortion from this file")
     cam.add_argument("--lane-frame", action="append", default=[], metavar="IMG", help="straight-road frame (repeatable)")
-    cam.add_argument("--lane-width", type=float, default=3.7, help="lane width for --lane-frame, m (default 3.7)")
+    cam.add_argument("--lane-width", type=number(0.0, 10.0, lo_open=True, unit="m"), default=3.7,
+                     help="lane width for --lane-frame, m, > 0 and at most 10 (default 3.7)")
     cam.add_argument("--calibration", metavar="CAL.yaml", help="an existing calibration, for --grid-image only")
     cam.add_argument("--size", metavar="WxH", help="image size for --points without photos (default: from the photos)")
-    cam.add_argument("--ransac-threshold", type=float, default=3.0, help="RANSAC cutoff for --points, pixels (default 3)")
+    cam.add_argument("--ransac-threshold", type=number(0.0, lo_open=True, unit="px"), default=3.0,
+                     help="RANSAC cutoff for --points, pixels, > 0 (default 3)")
     cam.add_argument("--id", default="", help="calibration id written into the file (default: output file stem)")
     cam.add_argument("--grid-image", metavar="IMG", help="draw a 1 m ground grid on this image (thesis Figure 35)")
     cam.add_argument("--grid-output", metavar="PNG", help="where the grid picture goes (default: OUT with .grid.png)")
@@ -65,10 +69,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     lid = sub.add_parser("lidar", help="LIDAR mounting calibration",
                          description=LIDAR_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for axis, unit in (("x", "m right"), ("y", "m forward"), ("z", "m up"), ("pitch", "deg, nose up +"),
-                       ("roll", "deg, right side down +"), ("yaw", "deg, clockwise +")):
-        lid.add_argument(f"--{axis}", type=float, default=0.0, help=f"{unit} (default 0)")
-    lid.add_argument("--meet-ground", type=float, metavar="M", help="set pitch so the centre beam meets flat ground M ahead")
+    for axis, unit, limit in (("x", "m right", None), ("y", "m forward", None), ("z", "m up", None),
+                              ("pitch", "deg, nose up +", 90.0), ("roll", "deg, right side down +", 180.0),
+                              ("yaw", "deg, clockwise +", 180.0)):
+        bounds = f", -{limit:g} to {limit:g}" if limit else ""
+        lid.add_argument(f"--{axis}", type=number(-limit if limit else None, limit, unit="deg" if limit else "m"),
+                         default=0.0, help=f"{unit}{bounds} (default 0)")
+    lid.add_argument("--meet-ground", type=number(0.0, lo_open=True, unit="m"), metavar="M",
+                     help="set pitch so the centre beam meets flat ground M ahead (> 0)")
     lid.add_argument("--id", default="", help="calibration id (default: output file stem)")
     lid.add_argument("-o", "--output", required=True, help="calibration YAML to write")
     lid.set_defaults(func=_run_guarded(_lidar))
@@ -76,12 +84,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _run_guarded(fn):
     def run(args: argparse.Namespace) -> int:
+        from dexlaunch.commands._outputs import OutputError
         from modules.lanegeom.calibration_io import CalibrationError
         from modules.lanegeom.point_pairs import PairsError
 
         try:
             return fn(args)
-        except (UserError, CalibrationError, PairsError) as exc:
+        except (UserError, CalibrationError, PairsError, OutputError) as exc:
             print(f"dexlaunch calibrate: {exc}", file=sys.stderr)
             return 2
         except ValueError as exc:  # a calibration that cannot be computed from good input
@@ -91,14 +100,20 @@ def _run_guarded(fn):
     return run
 
 
-def _parse_pair(text: str, what: str) -> tuple[int, int]:
+def _parse_pair(text: str, what: str, example: str, minimum: int = 1) -> tuple[int, int]:
+    """`WxH` as two whole numbers, each at least `minimum`."""
     try:
         a, b = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise UserError(f"{what} must look like 9x6, got {text!r}") from None
-    if a <= 0 or b <= 0:
-        raise UserError(f"{what} must be positive, got {text!r}")
+        raise UserError(f"{what} must look like {example}, got {text!r}") from None
+    if a < minimum or b < minimum:
+        need = "positive" if minimum == 1 else f"at least {minimum}"
+        raise UserError(f"{what}: both numbers must be {need}, got {text!r}")
     return a, b
+
+
+SIZE = "WxH such as 640x480"
+PATTERN = "COLSxROWS (inner corners) such as 9x6"
 
 
 def _read_image(path: str):
@@ -125,17 +140,23 @@ def _camera(args: argparse.Namespace) -> int:
             raise UserError("--calibration only draws a grid; do not combine it with --points, --chessboard or --lane-frame")
         if not args.grid_image:
             raise UserError("--calibration needs --grid-image")
+        from dexlaunch.commands._outputs import check_output_image
+
+        check_output_image(out, "-o")
         cal = _load_camera(args.calibration, load_calibration)
         if cal.ground_from_image is None:
             raise UserError(f"{args.calibration}: has no ground_from_image to draw a grid with")
-        _write_grid(cal, args.grid_image, out)
+        _write_grid(cal, args.grid_image, out, "-o")
         print(json.dumps({"grid_image": str(out)}))
         return 0
     if not (args.points or args.lane_frame or args.chessboard):
         raise UserError("give --points, --chessboard or --lane-frame (see --help)")
 
     k = dist = None
-    size = _parse_pair(args.size, "--size") if args.size else None
+    size_from = "--size"
+    size = _parse_pair(args.size, "--size", SIZE) if args.size else None
+    pattern = _parse_pair(args.pattern, "--pattern", PATTERN, minimum=3)  # cv2 asserts a board of 3x3 or more
+    _check_outputs(args, out)
     if args.intrinsics and args.chessboard:
         raise UserError("choose one source of intrinsics: --chessboard or --intrinsics")
     if args.intrinsics:
@@ -143,9 +164,11 @@ def _camera(args: argparse.Namespace) -> int:
         if base.camera_matrix is None:
             raise UserError(f"{args.intrinsics}: has no camera_matrix")
         k, dist, size = base.camera_matrix, base.distortion, size or base.size
+        size_from = f"--intrinsics {args.intrinsics}" if not args.size else "--size"
     if args.chessboard:
-        board = _chessboards(args.chessboard, _parse_pair(args.pattern, "--pattern"))
+        board = _chessboards(args.chessboard, pattern)
         k, dist, size = board.camera_matrix, board.distortion, board.size
+        size_from = f"--chessboard {args.chessboard}"
         report["chessboard"] = {"rms_px": board.rms_px, "found": len(board.found), "photos": len(board.found) + len(board.missing),
                                 "missing": [Path(m).name for m in board.missing], "k1": float(dist[0])}
 
@@ -159,7 +182,7 @@ def _camera(args: argparse.Namespace) -> int:
             raise UserError("--points needs --size WxH (or --chessboard / --intrinsics)")
         cal = cc.homography_from_pairs(ij, xy, size, cal_id, k, dist, args.ransac_threshold)
     elif args.lane_frame:
-        cal = _from_lanes(args.lane_frame, k, dist, size, args.lane_width, cal_id)
+        cal = _from_lanes(args.lane_frame, k, dist, size, size_from, args.lane_width, cal_id)
     else:  # intrinsics only: no ground mapping yet
         cal = CameraCalibration(cal_id, size, None, k, dist, notes="intrinsics only: no ground homography yet")
     if args.grid_image and cal.ground_from_image is None:
@@ -168,11 +191,24 @@ def _camera(args: argparse.Namespace) -> int:
     save_calibration(cal, out)
     report["calibration"] = str(out)
     if args.grid_image:
-        grid_out = Path(args.grid_output) if args.grid_output else out.with_suffix(".grid.png")
-        _write_grid(cal, args.grid_image, grid_out)
+        grid_out = _grid_output(args, out)
+        _write_grid(cal, args.grid_image, grid_out, "--grid-output" if args.grid_output else "-o")
         report["grid_image"] = str(grid_out)
     print(json.dumps(report, indent=2))
     return 0
+
+
+def _grid_output(args: argparse.Namespace, out: Path) -> Path:
+    return Path(args.grid_output) if args.grid_output else out.with_suffix(".grid.png")
+
+
+def _check_outputs(args: argparse.Namespace, out: Path) -> None:
+    """Before any photo is read: the calibration and the grid picture can be written."""
+    from dexlaunch.commands._outputs import check_output_file, check_output_image
+
+    check_output_file(out, "-o")
+    if args.grid_image:
+        check_output_image(_grid_output(args, out), "--grid-output" if args.grid_output else "-o (its .grid.png)")
 
 
 def _load_camera(path: str, load):
@@ -196,7 +232,7 @@ def _chessboards(folder: str, pattern: tuple[int, int]):
     return calibrate_chessboards([(str(p), _read_image(str(p))) for p in files], pattern)
 
 
-def _from_lanes(frames: list[str], k, dist, size, lane_width: float, cal_id: str):
+def _from_lanes(frames: list[str], k, dist, size, size_from: str, lane_width: float, cal_id: str):
     import cv2
 
     from modules.lanegeom.calibrate_lanes import (
@@ -209,43 +245,51 @@ def _from_lanes(frames: list[str], k, dist, size, lane_width: float, cal_id: str
         raise UserError("--lane-frame needs intrinsics: give --chessboard or --intrinsics")
     if lane_width <= 0:
         raise UserError(f"--lane-width must be > 0, got {lane_width}")
+    images = [(frame, _read_image(frame)) for frame in frames]
+    # The intrinsics (and the homography) hold for one image size: a frame of another size
+    # (another camera, or a resized copy) would give a calibration that is silently wrong.
+    if size is None:
+        size, size_from = (images[0][1].shape[1], images[0][1].shape[0]), f"--lane-frame {images[0][0]}"
+    for frame, image in images:
+        got = (image.shape[1], image.shape[0])
+        if got != tuple(size):
+            raise UserError(f"--lane-frame {frame}: the image is {got[0]}x{got[1]} but {size_from} "
+                            f"is for {size[0]}x{size[1]}")
     geometries = []
-    for frame in frames:
-        image = _read_image(frame)
+    for frame, image in images:
         und = cv2.undistort(image, k, dist) if dist is not None else image
         try:
             geometries.append(lane_geometry(find_lane_lines(und), k, lane_width))
         except ValueError as exc:
             raise ValueError(f"{frame}: {exc}") from None
-        size = size or (image.shape[1], image.shape[0])
     cal = calibration_from_lanes(geometries, k, dist, size, cal_id)
     cal.notes = (f"ground from {len(frames)} straight-road frame(s): lane lines {lane_width} m apart, no roll; "
                  "origin on the ground below the camera")
     return cal
 
 
-def _write_grid(cal, image_path: str, out: Path) -> None:
-    import cv2
-
+def _write_grid(cal, image_path: str, out: Path, option: str) -> None:
+    from dexlaunch.commands._outputs import write_image
     from modules.lanegeom.grid import draw_ground_grid
 
-    if not cv2.imwrite(str(out), draw_ground_grid(_read_image(image_path), cal)):
-        raise UserError(f"{out}: cannot write the grid picture here")
+    write_image(out, draw_ground_grid(_read_image(image_path), cal), option)
 
 
 def _lidar(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from dexlaunch.commands._outputs import check_output_file
     from modules.lanegeom.calibration_io import save_calibration
     from modules.lanegeom.lidar import LidarCalibration, pitch_to_meet_ground
     from modules.lanegeom.rotation import Mount
 
+    out = Path(args.output)
+    check_output_file(out, "-o")
     pitch = args.pitch
     if args.meet_ground is not None:
         if args.meet_ground <= 0 or args.z <= 0:
             raise UserError(f"--meet-ground needs a positive distance and --z above ground, got {args.meet_ground} and {args.z}")
         pitch = pitch_to_meet_ground(args.z, args.meet_ground)
-    out = Path(args.output)
     cal = LidarCalibration(args.id or out.stem, Mount(args.x, args.y, args.z, pitch, args.roll, args.yaw))
     # Where the straight-ahead beam (90 deg) meets the ground plane z = 0.
     origin, tip = cal.scan_to_local(np.array([0.0, 1.0]), start_angle=90.0, resolution=0.0)

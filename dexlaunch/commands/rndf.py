@@ -7,6 +7,10 @@ import json
 import sys
 from pathlib import Path
 
+from dexlaunch.commands._outputs import number
+
+MIN_WIDTH, MAX_WIDTH = 200, 20000  # px; the picture is up to twice as tall: 20000 is 2.4 GB of BGR
+
 INFO_HELP = """\
 Print what a route file holds. For an RNDF: the counts of segments, zones, lanes, waypoints,
 exits (lane and zone exits), checkpoints, stops and parking spots, and any warnings. For an MDF
@@ -34,7 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                           formatter_class=argparse.RawDescriptionHelpFormatter)
     draw.add_argument("file", type=Path, help="an .rndf file")
     draw.add_argument("-o", "--output", type=Path, required=True, help="PNG file to write")
-    draw.add_argument("--width", type=int, default=1600, help="image width in pixels (default 1600)")
+    draw.add_argument("--width", type=number(MIN_WIDTH, MAX_WIDTH, integer=True, unit="px"), default=1600,
+                      help=f"image width in pixels, {MIN_WIDTH} to {MAX_WIDTH} (default 1600)")
     draw.add_argument("--no-labels", action="store_true", help="leave out lane and checkpoint labels")
     draw.set_defaults(func=_draw)
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
@@ -45,7 +50,7 @@ def _is_mdf(path: Path) -> bool:
         return True
     try:
         with path.open("rb") as f:
-            return f.read(64).lstrip().startswith(b"MDF_name")
+            return f.read(64).removeprefix(b"\xef\xbb\xbf").lstrip().startswith(b"MDF_name")
     except OSError:
         return False
 
@@ -124,10 +129,14 @@ def _info_mdf(args: argparse.Namespace) -> int:
 
 
 def _draw(args: argparse.Namespace) -> int:
-    if args.width < 200:
-        return _fail(f"--width {args.width}: must be at least 200 pixels")
+    from dexlaunch.commands._outputs import OutputError, check_output_file
+
     if args.output.suffix.lower() != ".png":
         return _fail(f"-o {args.output}: the output must be a .png file")
+    try:
+        check_output_file(args.output, "-o")
+    except OutputError as exc:
+        return _fail(str(exc))
     rndf = _load(args.file)
     if isinstance(rndf, int):
         return rndf

@@ -6,6 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from dexlaunch.commands._outputs import number
+
+MAX_DURATION_S = 3600.0  # s; lockstep drives 80 s in about 1 s, so an hour is under a minute
+
 HELP = """\
 The simulated world of a scenario (hal.sim; docs/sim.md), without a bus.
 
@@ -30,20 +34,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--follow", choices=("map", "truth"), default="map",
                    help="breadcrumbs from the a priori map (default) or the true road")
     r.add_argument("-o", "--output", type=Path, required=True, help="run file: .mcap or .json")
-    r.add_argument("--duration", type=float, help="s (default: the scenario's)")
-    r.add_argument("--plot", type=Path, help="also write the error plot PNG here")
+    r.add_argument("--duration", type=number(0.0, MAX_DURATION_S, lo_open=True, unit="s"),
+                   help=f"s, > 0 and at most {MAX_DURATION_S:g} (default: the scenario's)")
+    r.add_argument("--plot", type=Path, help="also write the error plot here (.png, .jpg)")
     r.set_defaults(func=_run)
     v = s.add_parser("preview", help="render the rig at one point of the route",
                      description="Render the five cameras at distance --at along the route into one PNG.")
     v.add_argument("scenario", type=Path)
-    v.add_argument("-o", "--output", type=Path, required=True)
-    v.add_argument("--at", type=float, default=20.0, help="m along the route (default 20)")
+    v.add_argument("-o", "--output", type=Path, required=True, help="the picture (.png, .jpg)")
+    v.add_argument("--at", type=number(), default=20.0,
+                   help="m along the route, 0 to the route's length (default 20)")
     v.add_argument("--camera", help="only this camera, full size")
     v.set_defaults(func=_preview)
     g = s.add_parser("ground", help="build and cache the ground raster",
                      description="Build the scenario's ground raster into the cache ($DEXTER_SIM_CACHE).")
     g.add_argument("scenario", type=Path)
-    g.add_argument("-o", "--output", type=Path, help="a downscaled picture of it")
+    g.add_argument("-o", "--output", type=Path, help="a downscaled picture of it (.png, .jpg)")
     g.set_defaults(func=_ground)
     c = s.add_parser("calibrations", help="write the simulated sensors' calibration files",
                      description="Write one lanegeom calibration YAML per simulated sensor of the "
@@ -54,28 +60,63 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
-def _world(path: Path):  # -> World, or an int exit code
+def _fail(message: str, code: int = 2) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return code
+
+
+def _outputs_ok(check) -> int | None:  # None if the outputs can be written, else the exit code
+    from dexlaunch.commands._outputs import OutputError
+
+    try:
+        check()
+    except OutputError as exc:
+        return _fail(str(exc))
+    return None
+
+
+def _load(path: Path, build_world: bool = True):  # -> World (or Scenario), or an int exit code
     from hal.sim.scenario import load_scenario
     from hal.sim.world import World
     from hal.sim.yaml_lines import ScenarioError
     from modules.roadnet import RouteFileError
 
+    if not path.is_file():
+        return _fail(f"{path}: cannot read: {'is a folder' if path.is_dir() else 'no such file'}")
     try:
-        return World(load_scenario(path))
-    except (ScenarioError, RouteFileError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        scenario = load_scenario(path)
+        return World(scenario) if build_world else scenario
+    except ScenarioError as exc:
+        # Line 0 means "the whole file" (it could not be read): no line to show.
+        return _fail(f"{exc.path}: {exc.reason}" if exc.line == 0 else str(exc))
+    except RouteFileError as exc:
+        return _fail(str(exc))
     except (ValueError, KeyError) as exc:
-        print(f"error: {path}: {exc}", file=sys.stderr)
-    return 2
+        return _fail(f"{path}: {exc}")
 
 
 def _run(args: argparse.Namespace) -> int:
     import json
 
-    world = _world(args.scenario)
+    from dexlaunch.commands._outputs import (
+        OutputError,
+        check_output_file,
+        check_output_image,
+        check_suffix,
+        write_image,
+    )
+
+    def check() -> None:
+        check_suffix(args.output, "-o", (".mcap", ".json"))
+        check_output_file(args.output, "-o")
+        if args.plot:
+            check_output_image(args.plot, "--plot")
+
+    if (code := _outputs_ok(check)) is not None:
+        return code
+    world = _load(args.scenario)
     if isinstance(world, int):
         return world
-    import cv2
 
     from hal.sim.evaluate import score_poses
     from hal.sim.plot import plot_score
@@ -83,37 +124,54 @@ def _run(args: argparse.Namespace) -> int:
     from hal.sim.runner import run_lockstep
 
     result = run_lockstep(world, args.follow, args.duration)
+    try:  # scored before anything is written: a run that cannot be scored leaves no file
+        score = score_poses(world, result.poses)
+    except ValueError as exc:
+        return _fail(f"{args.scenario}: the run cannot be scored: {exc}", 1)
     if args.output.suffix.lower() == ".json":
         write_json(args.output, result.poses)
     else:
         write_mcap(args.output, {TRUTH_TOPIC: result.poses, "dex/vehicle/state": result.states})
-    score = score_poses(world, result.poses)
     if args.plot:
-        cv2.imwrite(str(args.plot), plot_score(score, f"{world.scenario.name} follow {args.follow}"))
+        try:
+            write_image(args.plot, plot_score(score, f"{world.scenario.name} follow {args.follow}"), "--plot")
+        except OutputError as exc:
+            return _fail(str(exc))
     print(json.dumps({"run": str(args.output), "follow": args.follow, **score.summary()}))
     return 0
 
 
 def _preview(args: argparse.Namespace) -> int:
-    world = _world(args.scenario)
+    from dexlaunch.commands._outputs import OutputError, check_output_image, write_image
+
+    if (code := _outputs_ok(lambda: check_output_image(args.output, "-o"))) is not None:
+        return code
+    world = _load(args.scenario)
     if isinstance(world, int):
         return world
-    import cv2
-
     from hal.sim.preview import render_preview
 
+    length = world.route.curve.length
+    if not 0.0 <= args.at <= length:
+        return _fail(f"--at {args.at:g}: outside the route of {args.scenario}; give 0 to {length:.1f} m")
     try:
         img = render_preview(world, args.at, args.camera)
     except KeyError as exc:
-        print(f"error: {exc.args[0]}", file=sys.stderr)
-        return 2
-    cv2.imwrite(str(args.output), img)
+        return _fail(str(exc.args[0]))
+    try:
+        write_image(args.output, img, "-o")
+    except OutputError as exc:
+        return _fail(str(exc))
     print(str(args.output))
     return 0
 
 
 def _ground(args: argparse.Namespace) -> int:
-    world = _world(args.scenario)
+    from dexlaunch.commands._outputs import OutputError, check_output_image, write_image
+
+    if args.output and (code := _outputs_ok(lambda: check_output_image(args.output, "-o"))) is not None:
+        return code
+    world = _load(args.scenario)
     if isinstance(world, int):
         return world
     import time
@@ -128,22 +186,23 @@ def _ground(args: argparse.Namespace) -> int:
           f"{g.geometry.res * 100:.1f} cm in {time.perf_counter() - t0:.1f} s")
     if args.output:
         scale = min(1.0, 1600 / g.geometry.width)
-        cv2.imwrite(str(args.output), cv2.resize(g.bgr, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
+        try:
+            write_image(args.output, cv2.resize(g.bgr, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA), "-o")
+        except OutputError as exc:
+            return _fail(str(exc))
     return 0
 
 
 def _calibrations(args: argparse.Namespace) -> int:
+    from dexlaunch.commands._outputs import prepare_output_dir
     from hal.sim.rig import rig_calibrations
-    from hal.sim.scenario import load_scenario
-    from hal.sim.yaml_lines import ScenarioError
     from modules.lanegeom.calibration_io import save_calibration
 
-    try:
-        scenario = load_scenario(args.scenario)
-    except (ScenarioError, ValueError, KeyError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    args.output.mkdir(parents=True, exist_ok=True)
+    scenario = _load(args.scenario, build_world=False)
+    if isinstance(scenario, int):
+        return scenario
+    if (code := _outputs_ok(lambda: prepare_output_dir(args.output, "-o"))) is not None:
+        return code
     for stem, cal in rig_calibrations(scenario).items():
         path = args.output / f"{stem}.yaml"
         save_calibration(cal, path)

@@ -31,20 +31,28 @@ def load_yaml_with_lines(path: Path) -> tuple[Any, dict[tuple[str, ...], int]]:
         raise ScenarioError(path, line, f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
     lines: dict[tuple[str, ...], int] = {}
     if node is not None:
-        _walk(node, (), lines)
+        _walk(node, (), lines, path)
     return data, lines
 
 
-def _walk(node: yaml.Node, prefix: tuple[str, ...], out: dict[tuple[str, ...], int]) -> None:
+def _walk(node: yaml.Node, prefix: tuple[str, ...], out: dict[tuple[str, ...], int], file: Path) -> None:
     out[prefix] = node.start_mark.line + 1
     if isinstance(node, yaml.MappingNode):
+        first: dict[str, int] = {}
         for key, value in node.value:
             path = (*prefix, str(key.value))
-            _walk(value, path, out)
-            out[path] = key.start_mark.line + 1
+            line = key.start_mark.line + 1
+            # PyYAML keeps the last of two equal keys; a second `speed:` is almost always an
+            # edit that forgot the first, so it is an error (as in dexlaunch/manifest/yamlloc.py).
+            if path[-1] in first:
+                where = ".".join(path)
+                raise ScenarioError(file, line, f"{where}: duplicate key; first given at line {first[path[-1]]}")
+            first[path[-1]] = line
+            _walk(value, path, out, file)
+            out[path] = line
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _walk(item, (*prefix, str(i)), out)
+            _walk(item, (*prefix, str(i)), out, file)
 
 
 def line_of(lines: dict[tuple[str, ...], int], loc: tuple[Any, ...]) -> int:

@@ -35,9 +35,10 @@ def lines(text: str, log: IssueLog) -> Iterator[Line]:
 
     Comments end at the end of their line: the real files never continue one, and a C-style
     runaway comment would swallow the rest of the file into a cascade of errors. An unclosed
-    `/*` is one error at its line.
+    `/*` is one error at its line. A UTF-8 byte order mark at the start (Windows editors
+    write one) is not part of the first line.
     """
-    for number, raw in enumerate(text.splitlines(), start=1):
+    for number, raw in enumerate(text.removeprefix("\ufeff").splitlines(), start=1):
         kept: list[str] = []
         rest = raw
         while (start := rest.find("/*")) >= 0:

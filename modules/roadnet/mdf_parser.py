@@ -7,6 +7,7 @@ must exist there.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from modules.roadnet.errors import IssueLog, MdfError
@@ -34,6 +35,9 @@ class _MdfParser:
             value = int(token) if integer else float(token)
         except ValueError:
             self.log.error(line.number, line.text, f"{what} must be a {'whole ' if integer else ''}number, not {token!r}")
+            return None
+        if not math.isfinite(value):
+            self.log.error(line.number, line.text, f"{what} must be finite, not {token!r}")
             return None
         if value < 0:
             self.log.error(line.number, line.text, f"{what} must not be negative")
@@ -81,6 +85,7 @@ class _MdfParser:
                 self.log.error(line.number, line.text, f"{line.keyword} takes one value")
                 continue
             value = line.tokens[1]
+            mdf.header_lines[line.keyword] = line.number
             if line.keyword == "MDF_name":
                 mdf.name = value
             elif line.keyword == "RNDF":
@@ -97,12 +102,19 @@ class _MdfParser:
             if n is not None:
                 mdf.checkpoints.append(int(n))
                 mdf.checkpoint_lines.append(row_line.number)
+        limit_lines: dict[int, int] = {}
         for row_line, (id_s, lo_s, hi_s) in self._list("speed_limits", "num_speed_limits", 3):
             vals = [self._number(row_line, t, w, integer=(w == "id")) for t, w in
                     ((id_s, "id"), (lo_s, "min_speed"), (hi_s, "max_speed"))]
             if None in vals:
                 continue
             sid, lo, hi = vals
+            key = int(sid or 0)
+            if key in limit_lines:  # which of the two would hold is a guess: refuse both
+                self.log.error(row_line.number, row_line.text,
+                               f"a second speed limit for segment/zone {key} (first on line {limit_lines[key]})")
+                continue
+            limit_lines[key] = row_line.number
             if hi and lo is not None and lo > hi:  # 0 max means "no limit given"
                 self.log.error(row_line.number, row_line.text, f"min_speed {lo} is above max_speed {hi}")
             mdf.speed_limits.append(SpeedLimit(int(sid or 0), float(lo or 0), float(hi or 0), row_line.number))
@@ -132,7 +144,7 @@ def check_mdf_against(mdf: Mdf, rndf: Rndf) -> None:
     """Raise MdfError if the mission names checkpoints or segments its RNDF does not have."""
     log = IssueLog(mdf.path)
     if mdf.rndf_name and rndf.name and mdf.rndf_name != rndf.name:
-        log.warn(0, f"RNDF {mdf.rndf_name}", f"mission is for RNDF {mdf.rndf_name!r}, not {rndf.name!r}")
+        log.warn(mdf.header_lines.get("RNDF", 1), f"RNDF {mdf.rndf_name}", f"mission is for RNDF {mdf.rndf_name!r}, not {rndf.name!r}")
     numbers = rndf.checkpoint_waypoints()
     for n, line in zip(mdf.checkpoints, mdf.checkpoint_lines, strict=True):
         if n not in numbers:

@@ -228,3 +228,4 @@ class Mdf:
     checkpoint_lines: list[int] = field(default_factory=list)
     speed_limits: list[SpeedLimit] = field(default_factory=list)
     warnings: list[Issue] = field(default_factory=list)
+    header_lines: dict[str, int] = field(default_factory=dict)  # keyword -> its line (as Rndf's)

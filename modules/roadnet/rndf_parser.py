@@ -76,6 +76,14 @@ def _float(token: str, what: str) -> float:
     return value
 
 
+def _width(token: str, what: str) -> float:
+    """A lane or spot width (feet): a positive number."""
+    value = _float(token, what)
+    if value <= 0:
+        raise _Bad(f"{what} must be positive (feet), not {token!r}")
+    return value
+
+
 def _wid(token: str) -> Wid:
     if not is_wid(token):
         raise _Bad(f"{token!r} is not a waypoint id x.y.z")
@@ -280,7 +288,7 @@ class _Parser:
 
         self._block(f"lane {lid}", "end_lane", {
             "num_waypoints": header("num_waypoints", lambda v: _int(v, "num_waypoints")),
-            "lane_width": header("width_ft", lambda v: _float(v, "lane_width")),
+            "lane_width": header("width_ft", lambda v: _width(v, "lane_width")),
             "left_boundary": header("left_boundary", str),
             "right_boundary": header("right_boundary", str),
             "checkpoint": checkpoint, "stop": stop, "exit": exit_,
@@ -361,7 +369,7 @@ class _Parser:
 
         def width(ln: Line) -> None:
             self._once(seen, ln)
-            spot.width_ft = _float(_args(ln, 1)[0], "spot_width")
+            spot.width_ft = _width(_args(ln, 1)[0], "spot_width")
 
         def checkpoint(ln: Line) -> None:
             wid_s, num_s = _args(ln, 2)
