@@ -6,12 +6,8 @@ import json
 import subprocess
 import sys
 
+from tests.cli import dexlaunch
 from tests.conftest import REPO
-
-
-def dexlaunch(*args: str, timeout: float = 30) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dexlaunch", *args], cwd=REPO,
-                          capture_output=True, text=True, timeout=timeout)
 
 
 def test_pub_to_echo(hub) -> None:

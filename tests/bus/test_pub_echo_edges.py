@@ -9,14 +9,10 @@ import sys
 
 import pytest
 
+from tests.cli import dexlaunch
 from tests.conftest import REPO, free_port
 
 STATE = "{latitude: 41.5, longitude: -81.6, heading: 90}"
-
-
-def dexlaunch(*args: str, timeout: float = 30) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dexlaunch", *args], cwd=REPO,
-                          capture_output=True, text=True, timeout=timeout)
 
 
 def refused(*args: str) -> str:

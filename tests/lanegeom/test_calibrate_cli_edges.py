@@ -4,13 +4,13 @@ numbers are refused (exit 2, option and value named, no traceback) and no file i
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
+from tests.cli import assert_refused, dexlaunch
 from tests.conftest import DATA, REPO
 
 CAL = DATA / "udacity-calibration"
@@ -21,15 +21,10 @@ INTRINSICS = REPO / "modules" / "lanegeom" / "data" / "udacity.yaml"  # 1280x720
 
 
 def _run(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dexlaunch", "calibrate", *map(str, args)],
-                          capture_output=True, text=True, timeout=120, cwd=REPO)
+    return dexlaunch("calibrate", *args, timeout=120)
 
 
-def _refused(r: subprocess.CompletedProcess[str], *needles: str) -> None:
-    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr, r.stderr
-    for n in needles:
-        assert n in r.stderr, (n, r.stderr)
+_refused = assert_refused
 
 
 @pytest.mark.parametrize("pattern", ["2x2", "1x1", "1x9", "9x1"])

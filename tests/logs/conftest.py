@@ -12,16 +12,12 @@ import pytest
 
 from logs.mcapfile import McapLogWriter
 from logs.meta import schema_json
+from tests.cli import dexlaunch  # noqa: F401 - the log tests import it from here
 from tests.conftest import REPO
 from topics import codec
 from topics.messages import LineFit, LineReport, Message, RoadContext
 
 DEX = [sys.executable, "-m", "dexlaunch"]
-
-
-def dexlaunch(*args: str, timeout: float = 60, **kw) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*DEX, *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=timeout, **kw)
 
 
 class Proc:

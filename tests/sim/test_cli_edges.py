@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,21 +18,17 @@ from dexlaunch.commands._outputs import (
 )
 from hal.sim.scenario import load_scenario
 from hal.sim.yaml_lines import ScenarioError
-from tests.conftest import DATA, REPO
+from tests.cli import assert_refused, dexlaunch
+from tests.conftest import DATA
 
 RNDF = DATA / "rndf" / "swri_site_visit.rndf"
 
 
 def _sim(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dexlaunch", "sim", *map(str, args)],
-                          capture_output=True, text=True, timeout=120, cwd=REPO)
+    return dexlaunch("sim", *args, timeout=120)
 
 
-def _refused(r: subprocess.CompletedProcess[str], *needles: str) -> None:
-    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr, r.stderr
-    for n in needles:
-        assert n in r.stderr, (n, r.stderr)
+_refused = assert_refused
 
 
 @pytest.fixture

@@ -1,0 +1,23 @@
+"""`dexlaunch` as a real process, and the check of a refused command, for the CLI tests."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from tests.conftest import REPO
+
+
+def dexlaunch(*args: str | Path, timeout: float = 60, **kw) -> subprocess.CompletedProcess[str]:
+    kw.setdefault("cwd", REPO)
+    return subprocess.run([sys.executable, "-m", "dexlaunch", *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def assert_refused(r: subprocess.CompletedProcess[str], *needles: str, code: int = 2) -> None:
+    """Exit `code`, every needle in stderr, and no traceback."""
+    assert r.returncode == code, (r.returncode, r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr, r.stderr
+    for n in needles:
+        assert n in r.stderr, (n, r.stderr)
