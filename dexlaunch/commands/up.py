@@ -5,7 +5,11 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from logs.cliutil import positive
+
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from dexlaunch.manifest.model import Manifest
     from dexlaunch.supervisor.forked import Zygote
     from dexlaunch.supervisor.launcher import Placement
@@ -35,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--computer", metavar="NAME|all",
                    help="which computer this is (default: by hostname)")
     p.add_argument("--only", metavar="M,...", help="start only these modules")
-    p.add_argument("--duration", type=float, metavar="S", help="run S seconds, then shut down")
+    p.add_argument("--duration", type=positive, metavar="S", help="run S seconds, then shut down")
     p.add_argument("--listen", action="append", metavar="ENDPOINT",
                    help="override the router's listen endpoints (e.g. for --computer all)")
     p.add_argument("--log-dir", metavar="DIR",
@@ -130,7 +134,26 @@ def _check(args: argparse.Namespace, holder: list[Zygote]) -> tuple[Manifest, Pl
 
 
 def _only(args: argparse.Namespace) -> list[str] | None:
-    return [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+    if args.only is None:
+        return None
+    names = [s.strip() for s in args.only.split(",") if s.strip()]
+    if not names:  # "--only ," would start everything: the opposite of what was asked
+        raise ValueError(f"--only {args.only!r} names no module")
+    return names
+
+
+def _usable_dir(path: Path) -> str:
+    """Why the launcher cannot keep its modules' logs in `path`, or '' (checked before any
+    process starts: an unusable --log-dir gave a traceback once the router was open)."""
+    import tempfile
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".dexlaunch-probe-"):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return ""
 
 
 def _placement(man: Manifest | None, args: argparse.Namespace) -> Placement | ValueError:
@@ -164,19 +187,25 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     except ManifestError as exc:
         return report_manifest_error(exc, args.manifest)
     from dexlaunch.supervisor.launcher import Launcher
+    from dexlaunch.supervisor.output import LineWriter
     from dexlaunch.supervisor.report import PlainReport, TableReport
 
     if isinstance(place, ValueError):
         print(f"error: {args.manifest}: {place}", file=sys.stderr)
         return 2
     log_dir = Path(args.log_dir or Path(tempfile.gettempdir()) / "dexlaunch" / man.session)
+    if why := _usable_dir(log_dir):
+        print(f"error: {'--log-dir ' if args.log_dir else 'log folder '}{log_dir}: {why}",
+              file=sys.stderr)
+        return 2
     names = ", ".join(c.name for c in place.computers)
+    out = LineWriter(sys.stdout)  # never blocks the launcher's loop (supervisor/output.py)
     if sys.stdout.isatty() and not args.plain:
         report: PlainReport | TableReport = TableReport(
             f"dexlaunch up {args.manifest}: session {man.session}, computer {names}; "
-            f"logs in {log_dir}; Ctrl-C to stop")
+            f"logs in {log_dir}; Ctrl-C to stop", out)
     else:
-        report = PlainReport()
+        report = PlainReport(out)
         report.event(None, f"session {man.session}, computer {names}: "
                      f"{len(place.modules)} modules; logs in {log_dir}")
     launcher = Launcher(place, log_dir=log_dir, emit=report.event, echo=report.echo,
@@ -188,5 +217,6 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     gc.enable()
     code = asyncio.run(launcher.run(args.duration))
     if isinstance(report, TableReport):
-        print("\n" + "\n".join([*report.events, *report.final_lines()]))  # below the last table
+        out.write("\n" + "\n".join([*report.events, *report.final_lines()]) + "\n")  # below the last table
+    out.close()
     return code

@@ -9,6 +9,7 @@ modules in order), with PR_SET_PDEATHSIG=SIGKILL so it dies even when the launch
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import os
 import signal
@@ -79,6 +80,65 @@ def signal_group(pid: int, sig: int) -> None:
             os.kill(pid, sig)
         except (ProcessLookupError, PermissionError):
             pass
+
+
+def kill_leftovers(pgid: int) -> None:
+    """SIGKILL what is left of a module's process group once the module itself has exited
+    (children it started and left behind; they would be orphans). Called right after the exit
+    is reaped, so the group id cannot have been reused; never falls back to the pid."""
+    try:
+        os.killpg(pgid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def adopted(exclude: set[int]) -> dict[int, str]:
+    """This process's children but `exclude`, pid -> state letter (from /proc): once the
+    modules are reaped, these are what they left behind, which the launcher adopted as the
+    child subreaper (a grandchild that made itself a session leader, a dead module's child)."""
+    me, out = os.getpid(), {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit() or int(entry) in exclude:
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()  # after "pid (comm)"
+        except OSError:
+            continue
+        if int(fields[1]) == me:
+            out[int(entry)] = fields[0]
+    return out
+
+
+async def stop_adopted(grace_s: float, exclude: set[int]) -> list[int]:
+    """SIGTERM, at most `grace_s` (2 s at the most), SIGKILL, and reap every adopted process;
+    the pids of those that were alive. Call it only once every module has been reaped: it
+    waits for these pids by number."""
+    found = adopted(exclude)
+    alive = [p for p, state in found.items() if state != "Z"]
+    for pid in alive:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGTERM)
+    left = set(found)
+    deadline = asyncio.get_running_loop().time() + min(grace_s, 2.0)
+    while left:
+        for pid in list(left):
+            with contextlib.suppress(ChildProcessError):
+                if os.waitpid(pid, os.WNOHANG)[0] == 0:
+                    continue
+            left.discard(pid)
+        if not left:
+            break
+        if asyncio.get_running_loop().time() >= deadline:
+            for pid in left:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGKILL)
+            for pid in left:
+                with contextlib.suppress(ChildProcessError):
+                    os.waitpid(pid, 0)
+            break
+        await asyncio.sleep(0.05)
+    return alive
 
 
 def describe_exit(code: int) -> str:

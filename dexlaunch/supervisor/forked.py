@@ -70,7 +70,8 @@ def death_signal_preexec(parent: int) -> Any:
     return preexec
 
 
-def _subreaper() -> None:
+def become_subreaper() -> None:
+    """Orphans of this process's descendants become its children (PR_SET_CHILD_SUBREAPER)."""
     libc = ctypes.CDLL(None, use_errno=True)
     if libc.prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) != 0:
         raise OSError(ctypes.get_errno(), "PR_SET_CHILD_SUBREAPER failed")
@@ -101,7 +102,7 @@ class Zygote:
     @classmethod
     def fork(cls) -> Zygote:
         """Fork this process as the zygote; OSError when it is not single-threaded."""
-        _subreaper()
+        become_subreaper()
         if (n := threads()) > 1:
             raise OSError(f"the launcher has {n} threads; forking it is not safe")
         parent = os.getpid()

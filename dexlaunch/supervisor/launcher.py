@@ -11,6 +11,7 @@ SIGTERM to every module, a grace period, then SIGKILL.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import signal
 import socket
@@ -21,7 +22,8 @@ from pathlib import Path
 from typing import IO, Any
 
 from dexlaunch.manifest.model import Computer, Manifest, ModuleSpec
-from dexlaunch.supervisor.forked import Zygote
+from dexlaunch.supervisor.child import stop_adopted
+from dexlaunch.supervisor.forked import Zygote, become_subreaper
 from dexlaunch.supervisor.slot import Slot
 from dexlaunch.trace import mark
 from topics.bus import Bus, BusConfig
@@ -32,6 +34,7 @@ from topics.runtime import ALIVE_PREFIX, alive_key
 LAUNCHER_PREFIX = "dex/launcher"
 ATTACH_PREFIX = "dex/attach"
 WATCHDOG_TICK_S = 0.2
+STALL_S = 1.0  # a watchdog tick this late means the launcher, not its modules, stood still
 PUBLISH_PERIOD_S = 1.0
 
 
@@ -161,8 +164,18 @@ class Launcher:
 
     # ---- periodic work -----------------------------------------------------------------------
     async def _watchdog(self) -> None:
+        last = time.monotonic()
         while True:
             now = time.monotonic()
+            gap = now - last - WATCHDOG_TICK_S
+            if gap > STALL_S:
+                # The launcher itself did not run (SIGSTOP, swap): what the modules sent
+                # meanwhile was not looked at, so blaming them would kill healthy modules.
+                self.emit(None, f"the launcher was stalled for {gap:.1f} s; module watchdogs "
+                          "start again from now")
+                for slot in self.slots.values():
+                    slot.resume_after_stall(gap)
+            last = now
             for slot in self.slots.values():
                 slot.check_watchdog(now)
             await asyncio.sleep(WATCHDOG_TICK_S)
@@ -187,17 +200,25 @@ class Launcher:
 
     # ---- running -----------------------------------------------------------------------------
     def request_stop(self) -> None:
-        """Ctrl-C or SIGTERM: stop in order; a second one kills every module at once."""
+        """Ctrl-C, SIGTERM or SIGHUP: stop in order; a second one kills every module at once
+        (and each one killed so counts as failed, as after a grace period ran out)."""
         if self._stop.is_set():
             for slot in self.slots.values():
+                if slot.pid:
+                    self.emit(slot, "killed at once (a second stop request): SIGKILL")
+                    slot.ever_failed = True
                 slot.kill()
         self._stop.set()
 
     async def run(self, duration: float | None = None) -> int:
         """Run until stopped (signal, duration); 1 if any module failed, else 0."""
         loop = asyncio.get_running_loop()
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        # SIGHUP: the terminal closed or the ssh link dropped; before, it killed the launcher
+        # outright and left its modules' children behind.
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             loop.add_signal_handler(sig, self.request_stop)
+        with contextlib.suppress(OSError):  # (the zygote made it one already)
+            become_subreaper()  # modules' orphans come to us: shutdown stops them too
         if self.zygote is not None:
             entries = {m.entry.partition(":")[0] for m in self.place.modules}
             self.zygote.attach(loop, sorted(entries))
@@ -255,6 +276,10 @@ class Launcher:
         await asyncio.wait(tasks, timeout=grace + 2.0)
         for t in tasks:
             t.cancel()
+        zygote = {self.zygote.pid} if self.zygote is not None and self.zygote.pid else set()
+        if left := await stop_adopted(grace, exclude=zygote):
+            self.emit(None, f"stopped {len(left)} leftover process(es) of the modules "
+                      f"(pid {', '.join(map(str, left))})")
 
 
 def this_host() -> set[str]:

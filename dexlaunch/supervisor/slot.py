@@ -15,15 +15,17 @@ from collections.abc import Callable
 from typing import IO
 
 from dexlaunch.manifest.model import ModuleSpec
-from dexlaunch.supervisor.child import describe_exit, signal_group, spawn
+from dexlaunch.supervisor.child import describe_exit, kill_leftovers, signal_group, spawn
 from dexlaunch.supervisor.forked import ForkedProcess, Zygote
 from dexlaunch.supervisor.policy import RestartTracker
 from dexlaunch.trace import cpu_ms, mark, tracing
 from topics.bus import BusConfig
-from topics.messages import ModuleStatus
+from topics.messages import ModuleState, ModuleStatus
 
 Emit = Callable[["Slot", str], None]
 HANDBACK_S = 10.0  # longest wait for an attached copy's token to go before starting ours
+CHUNK = 64 * 1024  # bytes read from a module's output at a time
+MAX_LINE = 64 * 1024  # a longer line is logged in pieces of this many bytes
 
 
 class Slot:
@@ -51,6 +53,7 @@ class Slot:
         self.stopping = False
         self.wake = asyncio.Event()
         self._watchdog_fired = ""
+        self._stopping_proc: asyncio.subprocess.Process | ForkedProcess | None = None
 
     # ---- called by the launcher --------------------------------------------------------------
     @property
@@ -60,6 +63,8 @@ class Slot:
     def on_status(self, st: ModuleStatus) -> None:
         if self.proc is None or st.pid != self.proc.pid or st.heartbeat == self.beat:
             return
+        if st.state in (ModuleState.STOPPING, ModuleState.STOPPED):
+            return  # its last words (Module.run's finally), not a heartbeat: it may never have run
         self.beat = st.heartbeat
         self.last_beat = time.monotonic()
         self.status = st
@@ -85,6 +90,13 @@ class Slot:
         elif self.spec.watchdog_s and now - self.last_beat > self.spec.watchdog_s:
             self._fire(f"watchdog: no heartbeat for {now - self.last_beat:.1f} s "
                        f"(watchdog_s={self.spec.watchdog_s:g})")
+
+    def resume_after_stall(self, gap_s: float) -> None:
+        """The launcher itself did not run for `gap_s` (SIGSTOP, a swap storm): its modules'
+        heartbeats of that time were not looked at, so their watchdog windows start again."""
+        if self.last_beat is not None:
+            self.last_beat += gap_s
+        self.started += gap_s
 
     def _fire(self, why: str) -> None:
         self._watchdog_fired = why
@@ -183,9 +195,12 @@ class Slot:
             await asyncio.wait({ended, waker}, return_when=asyncio.FIRST_COMPLETED)
             waker.cancel()
             self.wake.clear()
-            if self.attached_by and not ended.done():
+            if (self.attached_by or self.stopping) and not ended.done():
+                # Stopping: the launcher's shutdown may have passed this slot while it was
+                # still starting the process, so it stops its own.
                 await self.stop_process(self.grace_s)
         code = ended.result()
+        kill_leftovers(proc.pid)
         # A module's own children may hold its output open: read what is left, then stop.
         await asyncio.wait({pump}, timeout=1.0)
         pump.cancel()
@@ -199,6 +214,10 @@ class Slot:
         proc = self.proc
         if proc is None or proc.returncode is not None:
             return
+        if self._stopping_proc is proc:  # the launcher and the slot's own task both ask
+            await asyncio.shield(proc.wait())
+            return
+        self._stopping_proc = proc
         self.terminate()
         try:
             async with asyncio.timeout(grace_s):
@@ -210,14 +229,30 @@ class Slot:
             await proc.wait()
 
     async def _pump(self, proc: asyncio.subprocess.Process | ForkedProcess) -> None:
+        """Every line the module prints, to its log file and the report. Read in chunks, not by
+        readline: a line longer than the stream's limit raised ValueError there, which ended
+        the pump, and the module then blocked on its full pipe. A longer line is cut into
+        pieces of MAX_LINE bytes."""
         assert proc.stdout is not None
-        async for raw in proc.stdout:
-            line = raw.decode(errors="replace").rstrip()
-            if self.log is not None:
-                self.log.write(line + "\n")
-                self.log.flush()
-            if self.echo is not None:
-                self.echo(self, line)
+        rest = b""
+        while chunk := await proc.stdout.read(CHUNK):
+            rest += chunk
+            *lines, rest = rest.split(b"\n")
+            while len(rest) >= MAX_LINE:
+                lines.append(rest[:MAX_LINE])
+                rest = rest[MAX_LINE:]
+            for raw in lines:
+                self._line(raw)
+        if rest:
+            self._line(rest)
+
+    def _line(self, raw: bytes) -> None:
+        line = raw.decode(errors="replace").rstrip()
+        if self.log is not None:
+            self.log.write(line + "\n")
+            self.log.flush()
+        if self.echo is not None:
+            self.echo(self, line)
 
     async def _backoff(self, delay_s: float) -> None:
         """The whole backoff, unless the launcher stops or an attach takes the slot. Other wakes

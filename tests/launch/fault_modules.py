@@ -73,3 +73,61 @@ class Listener(Module):
         msg = self.inp.get()
         if msg is not None:
             self.out.put(LineReport(stamp=msg.stamp, source=self.name, fits=msg.fits))
+
+
+class ChildrenParams(BaseModel):
+    model_config = {"extra": "forbid"}
+    exit_after_s: float = 0.0  # 0: keep running; else request_stop after this long
+
+
+class WithChildren(Module):
+    """Starts two `sleep`s, one of them in a session of its own (out of the module's process
+    group), prints their pids, and keeps running or exits cleanly, leaving them behind."""
+
+    Params = ChildrenParams
+
+    async def setup(self) -> None:
+        import subprocess
+
+        a = subprocess.Popen(["sleep", "300"])
+        b = subprocess.Popen(["sleep", "301"], start_new_session=True)
+        print(f"children {a.pid} {b.pid}", flush=True)
+        if self.params.exit_after_s:
+            self.every(self.params.exit_after_s, self._quit)
+        self._ticks = 0
+
+    def _quit(self) -> None:
+        self._ticks += 1
+        if self._ticks > 1:  # `every` calls at once
+            self.request_stop()
+
+
+class LineParams(BaseModel):
+    model_config = {"extra": "forbid"}
+    length: int = 200_000
+    every_s: float = 0.0  # 0: one long line, then short ones; else a line of `length` this often
+
+
+class LongLines(Module):
+    """Prints a line longer than the output pump's limit, then short numbered lines."""
+
+    Params = LineParams
+
+    async def setup(self) -> None:
+        print("before", flush=True)
+        print("x" * self.params.length, flush=True)
+        self._n = 0
+        self.every(self.params.every_s or 0.05, self._say)
+
+    def _say(self) -> None:
+        self._n += 1
+        print("x" * self.params.length if self.params.every_s else f"after {self._n}", flush=True)
+
+
+class FailingSetup(Module):
+    """Raises in setup: it never runs."""
+
+    Params = FaultParams
+
+    async def setup(self) -> None:
+        raise RuntimeError("boom in setup")
