@@ -131,3 +131,16 @@ class FailingSetup(Module):
 
     async def setup(self) -> None:
         raise RuntimeError("boom in setup")
+
+
+class ThreadDies(Module):
+    """Its device thread raises after `after_s`, as a driver might on an unplug."""
+
+    Params = FaultParams
+
+    async def setup(self) -> None:
+        self.spawn_thread(self._device)
+
+    def _device(self) -> None:
+        time.sleep(self.params.after_s)
+        raise OSError(5, "Input/output error")

@@ -176,3 +176,19 @@ def test_unusable_options_are_refused_before_anything_starts(tmp_path: Path) -> 
     for bad in ("0", "-1", "nan", "inf"):
         assert_refused(dexlaunch("up", man, "--duration", bad), "--duration")
     assert_refused(dexlaunch("up", man, "--only", ","), "names no module")
+
+
+def test_a_module_whose_device_thread_dies_ends_so_the_launcher_restarts_it(tmp_path: Path) -> None:
+    # Before, the module lived on with its status and no data (a SICK node whose driver thread
+    # died on an unplug), and exited 0 at the end, so on-failure never restarted it.
+    man = manifest(tmp_path, [{"name": "dev", "entry": "tests.launch.fault_modules:ThreadDies",
+                               "computer": "pc", "params": {"after_s": 0.5},
+                               "restart": {"max_restarts": 1, "backoff_s": 0.1}}])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    try:
+        assert la.wait_line(r"dev: exited with code 1; restart in", 30), la.text()
+        assert len(la.started().get("dev", [])) >= 1
+        assert la.wait_line(r"dev: exited with code 1; gave up", 30), la.text()
+        assert la.stop() == 1
+    finally:
+        la.close()

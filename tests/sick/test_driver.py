@@ -283,3 +283,25 @@ def test_a_loss_that_a_stop_follows_is_not_a_warning(tmp_path: Path,
     assert not any(lvl == "WARNING" for lvl, _ in msgs), msgs
     # ("gone" when the stop came before the driver saw the loss: the stop command then fails)
     assert any(lvl == "INFO" and ("stopping" in m or "gone" in m) for lvl, m in msgs), msgs
+
+
+def test_a_port_gone_during_a_flush_is_a_lost_port_not_a_dead_thread() -> None:
+    # pyserial lets termios.error (no OSError) out of reset_input_buffer on a port that is
+    # gone; the driver thread, which handles SerialException and OSError, died on it for good
+    # when the LMS's pty closed right after a speed change.
+    import os
+    import pty
+
+    import serial
+
+    from hal.sick.link import SerialLink
+
+    master, slave = pty.openpty()
+    link = SerialLink(os.ttyname(slave), 9600)
+    try:
+        os.close(master)
+        os.close(slave)
+        with pytest.raises(serial.SerialException, match="gone"):
+            link.flush_input()
+    finally:
+        link.close()

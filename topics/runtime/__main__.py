@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
         asyncio.run(module.run())
     finally:
         bus.close()
-    return 1 if module.errors and module.EXIT_ON_ERROR else 0
+    return 1 if (module.errors and module.EXIT_ON_ERROR) or module.thread_failed else 0
 
 
 if __name__ == "__main__":

@@ -94,6 +94,7 @@ class Module:
         self.message = ""
         self.errors = 0
         self.stopping = threading.Event()  # for threads started with spawn_thread
+        self.thread_failed = False  # a spawn_thread thread raised before the stop: exit 1
         self._outputs: list[Publisher] = []
         self._inputs: list[LatestReader[Any] | EventInput] = []
         self._optional: set[int] = set()  # id() of inputs whose staleness does not degrade
@@ -169,13 +170,24 @@ class Module:
     def spawn_thread(self, fn: Callable[..., Any], *args: Any) -> threading.Thread:
         """A daemon thread for blocking device I/O; it should return once `self.stopping` is set."""
 
+        try:
+            loop: asyncio.AbstractEventLoop | None = asyncio.get_running_loop()
+        except RuntimeError:
+            loop = None
+
         def body() -> None:
             try:
                 fn(*args)
-            except Exception:  # noqa: BLE001 - report, and let the status show it
+            except Exception:  # noqa: BLE001 - report it, then end the module
                 self.errors += 1
                 self.message = traceback.format_exc(limit=3).strip().splitlines()[-1]
                 log.exception("%s: thread %s failed", self.name, getattr(fn, "__name__", fn))
+                if not self.stopping.is_set() and loop is not None:
+                    # Its device thread is gone, so the module is alive but useless (a SICK
+                    # node whose driver died on an unplug kept its status and no scans). It
+                    # ends with code 1 instead, and the launcher restarts it by its policy.
+                    self.thread_failed = True
+                    loop.call_soon_threadsafe(self.request_stop)
 
         th = threading.Thread(target=body, name=f"{self.name}-{getattr(fn, '__name__', 'thread')}",
                               daemon=True)
