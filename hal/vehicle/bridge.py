@@ -4,6 +4,9 @@ Every message on dex/vehicle/breadcrumbs goes out as one breadcrumbs datagram to
 Controller; every physical-state datagram from it is published on dex/vehicle/state. Only the
 configured peers are heard; malformed, oversized, unknown-version and unknown-type datagrams
 are dropped and counted (the counts are in the module's status message every second).
+A trail the controller would refuse (checked by the protocol's own decoder rules) is not sent:
+it is counted as unsendable, its reason is in the status message, and it is logged at most
+once a second.
 
 Run: python -m topics.runtime hal.vehicle.bridge:VehicleBridge --params
      '{"listen": "127.0.0.1:47001", "controller": "127.0.0.1:47000"}'
@@ -11,13 +14,20 @@ Run: python -m topics.runtime hal.vehicle.bridge:VehicleBridge --params
 
 from __future__ import annotations
 
+import logging
+import time
+
 from pydantic import BaseModel, Field, field_validator
 
 from hal.vehicle.convert import breadcrumbs_to_wire, state_from_wire
 from hal.vehicle.link import Link, Received, parse_addr
-from hal.vehicle.protocol import MsgType, encode_breadcrumbs
+from hal.vehicle.protocol import MsgType, ProtocolError, encode_breadcrumbs
 from topics.messages import Breadcrumbs
 from topics.runtime import Module
+
+log = logging.getLogger("hal.vehicle")
+#: Least time between two log lines about unsendable trails (a bad detector sends 10 a second).
+_LOG_PERIOD_S = 1.0
 
 
 class BridgeParams(BaseModel):
@@ -42,6 +52,9 @@ class VehicleBridge(Module):
         controller = parse_addr(p.controller)
         peers = [parse_addr(a) for a in p.peers] or [controller]
         self.unsendable = 0
+        self.unsendable_reason = ""
+        self._logged_at = -_LOG_PERIOD_S  # monotonic time of the last unsendable log line
+        self._unlogged = 0  # unsendable trails since then
         self.state_out = self.output("dex/vehicle/state")
         self.link = Link(parse_addr(p.listen), controller, peers, [MsgType.STATE], self._on_state)
         await self.link.open()
@@ -49,13 +62,20 @@ class VehicleBridge(Module):
         self.every(1.0, self._report)
 
     def _on_breadcrumbs(self, msg: Breadcrumbs) -> None:
+        wire = breadcrumbs_to_wire(msg)
         try:
-            data = encode_breadcrumbs(breadcrumbs_to_wire(msg), self.link.next_sequence())
-        except ValueError as exc:  # e.g. an empty or over-long trail: not sendable as one datagram
-            self.unsendable += 1
-            self.message = f"breadcrumbs not sent: {exc}"
-            return
-        self.link.send_bytes(data)
+            self.link.send_encoded(lambda seq: encode_breadcrumbs(wire, seq))
+        except ValueError as exc:  # a trail the controller would drop as malformed: never send it
+            self._unsendable(exc.reason if isinstance(exc, ProtocolError) else str(exc))
+
+    def _unsendable(self, reason: str) -> None:
+        self.unsendable += 1
+        self.unsendable_reason = reason
+        self._unlogged += 1
+        now = time.monotonic()
+        if now - self._logged_at >= _LOG_PERIOD_S:
+            log.warning("%s: %d breadcrumbs trail(s) not sent, last: %s", self.name, self._unlogged, reason)
+            self._logged_at, self._unlogged = now, 0
 
     def _on_state(self, got: Received) -> None:
         self.state_out.put(state_from_wire(got.message, source=self.name))
@@ -64,7 +84,8 @@ class VehicleBridge(Module):
         s = self.link.stats
         dropped = ", ".join(f"{k} {v}" for k, v in s.dropped.items() if v) or "none"
         self.message = (f"sent {s.sent}, received {s.received}, lost {s.lost}, dropped: {dropped}"
-                        + (f", unsendable {self.unsendable}" if self.unsendable else ""))
+                        + (f", unsendable {self.unsendable} (last: {self.unsendable_reason})"
+                           if self.unsendable else ""))
 
     async def teardown(self) -> None:
         self.link.close()

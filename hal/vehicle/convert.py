@@ -32,9 +32,16 @@ def state_to_wire(msg: PhysicalState) -> WireState:
     )
 
 
+def wrap_heading(deg: float) -> float:
+    """Degrees into [0, 360). `%` alone is not enough: a tiny negative angle such as -1e-300
+    gives 360.0, because -1e-300 + 360 rounds to 360."""
+    h = deg % 360.0
+    return 0.0 if h >= 360.0 else h
+
+
 def state_from_wire(w: WireState, source: str = "") -> PhysicalState:
     return PhysicalState(
-        stamp=w.stamp, source=source, latitude=w.latitude, longitude=w.longitude, heading=w.heading % 360.0,
+        stamp=w.stamp, source=source, latitude=w.latitude, longitude=w.longitude, heading=wrap_heading(w.heading),
         speed=w.speed, yaw_rate=w.yaw_rate, acceleration=w.acceleration, altitude=w.altitude,
         pitch=w.pitch, roll=w.roll, steering=w.steering, gps_ok=w.gps_ok,
     )

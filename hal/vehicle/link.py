@@ -150,6 +150,14 @@ class Link:
         self._seq = (self._seq + 1) & 0xFFFFFFFF
         return self._seq
 
+    def send_encoded(self, encode: Callable[[int], bytes], to: Addr | None = None) -> None:
+        """Send `encode(next sequence number)`. If `encode` raises, the number stays unused, so
+        the receiver sees no gap (and counts nothing lost) for a message that was never sent."""
+        seq = (self._seq + 1) & 0xFFFFFFFF
+        data = encode(seq)
+        self._seq = seq
+        self.send_bytes(data, to)
+
     def send_bytes(self, data: bytes, to: Addr | None = None) -> None:
         target = to or self.remote
         if self._transport is None or target is None:

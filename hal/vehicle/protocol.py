@@ -11,8 +11,9 @@ One datagram = a 12-byte header and a msgpack map (docs/vehicle_link.md has the 
     body            msgpack map, float arrays as little-endian float64 `bin`
 
 Independent of pydantic and of the bus: pure encode/decode of plain dataclasses, with every
-field validated on decode. A bad datagram raises `ProtocolError` whose `kind` is what
-receivers count: oversized, malformed, version, type.
+field validated on decode (breadcrumbs on encode too, by the same code). A bad datagram
+raises `ProtocolError` whose `kind` is what receivers count: oversized, malformed, version,
+type.
 """
 
 from __future__ import annotations
@@ -168,15 +169,21 @@ def pack_array(a: NDArray[np.float64]) -> bytes:
 
 
 # -- breadcrumbs ------------------------------------------------------------------------------
-def encode_breadcrumbs(msg: WireBreadcrumbs, sequence: int) -> bytes:
-    n = len(msg.latitude)
-    if not 1 <= n <= MAX_POINTS or len(msg.longitude) != n or len(msg.speed_limit) != n:
-        raise ValueError(f"breadcrumbs need 1..{MAX_POINTS} points with equal lat/lon/speed lengths")
-    return encode_frame(MsgType.BREADCRUMBS, sequence, {
+def breadcrumbs_body(msg: WireBreadcrumbs) -> dict[str, Any]:
+    """The msgpack map of a trail, unchecked (encode_breadcrumbs checks it)."""
+    return {
         "stamp": int(msg.stamp), "lat": pack_array(msg.latitude), "lon": pack_array(msg.longitude),
         "speed": pack_array(msg.speed_limit), "lane_width": float(msg.lane_width),
         "segment": int(msg.segment_id), "lane": int(msg.lane_id), "path": int(msg.path_id),
-    })
+    }
+
+
+def encode_breadcrumbs(msg: WireBreadcrumbs, sequence: int) -> bytes:
+    """Raises ProtocolError (a ValueError) for a trail the receiver would refuse: the body is
+    checked by the decoder's own `breadcrumbs_from_body`, so both ends apply one set of rules."""
+    body = breadcrumbs_body(msg)
+    breadcrumbs_from_body(body)
+    return encode_frame(MsgType.BREADCRUMBS, sequence, body)
 
 
 def breadcrumbs_from_body(body: dict[str, Any]) -> WireBreadcrumbs:
@@ -187,7 +194,7 @@ def breadcrumbs_from_body(body: dict[str, Any]) -> WireBreadcrumbs:
     size = sizes.pop()
     n = size // 8
     if size % 8 or not 1 <= n <= MAX_POINTS:
-        raise ProtocolError("malformed", f"{size} bytes per array; a trail has 1..{MAX_POINTS} float64 points")
+        raise ProtocolError("malformed", f"a trail has 1..{MAX_POINTS} points (float64); got {size} bytes per array")
     # One buffer, two reductions: NaN and inf show up in the min/max, and so do range errors.
     arr = np.frombuffer(b"".join(raw), dtype="<f8").reshape(3, n)
     lo, hi = arr.min(axis=1), arr.max(axis=1)
