@@ -31,7 +31,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 def endpoints(args: argparse.Namespace) -> list[str] | str:
     """The endpoints to dial, or an error text ('' once it is printed)."""
     if args.connect or not args.manifest:
-        return session_endpoints(args)
+        eps = session_endpoints(args)
+        from dexlaunch.manifest.model import check_endpoint
+
+        for ep in eps:
+            try:
+                check_endpoint(ep, allow_any_port=False)
+            except ValueError as exc:
+                return str(exc)
+        return eps
     from dexlaunch.errors import report_manifest_error
     from dexlaunch.manifest import ManifestError, load_manifest
     from dexlaunch.supervisor.launcher import local_endpoint

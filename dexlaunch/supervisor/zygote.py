@@ -106,6 +106,7 @@ def _child(req: dict, out_fd: int, sock: socket.socket, launcher: int,
     mark("child start")
     _wait_batch(go)
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote ignores it; a module must not
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # nor this one
     libc = ctypes.CDLL(None)
     _wait_reparented(libc, launcher)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -206,6 +207,9 @@ def serve(fd: int, launcher: int) -> None:
     sock = socket.socket(fileno=fd)
     # The intermediate processes are reaped by the kernel: the next fork need not wait for one.
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    # Ctrl-C is the launcher's to handle (it stops the zygote itself); a SIGINT to the whole
+    # group, or to every process with the launcher's command line, printed a traceback here.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     gc.disable()  # imports make no garbage worth collecting; each collection costs CPU
     import topics.runtime.__main__  # noqa: F401 - imported by the launcher already
 

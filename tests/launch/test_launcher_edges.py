@@ -4,6 +4,8 @@ module that fails in setup, a second Ctrl-C, unusable options."""
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
 import signal
 import subprocess
@@ -192,3 +194,27 @@ def test_a_module_whose_device_thread_dies_ends_so_the_launcher_restarts_it(tmp_
         assert la.stop() == 1
     finally:
         la.close()
+
+
+def test_sigint_to_the_whole_session_gives_no_traceback(tmp_path: Path) -> None:
+    # `pkill -INT -f 'dexlaunch up ...'` reaches the zygote too (forks keep the launcher's
+    # command line): it printed a KeyboardInterrupt traceback.
+    man = manifest(tmp_path, [])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    try:
+        assert la.wait_line(r"vehicle: running", 30)
+        for pid in session_processes(la.mark):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGINT)
+        la.stop(timeout=20)
+        assert "Traceback" not in la.text() and "KeyboardInterrupt" not in la.text(), la.text()
+    finally:
+        la.close()
+
+
+def test_bad_module_and_ps_options_are_usage_errors() -> None:
+    r = subprocess.run([sys.executable, "-m", "topics.runtime", "dexlaunch.demo:DemoVehicle",
+                        "--timeout", "dex/vehicle/state=fast"], cwd=REPO, capture_output=True,
+                       text=True, timeout=60)
+    assert_refused(r, "'fast' is not a number of seconds")
+    assert_refused(dexlaunch("ps", "--connect", "garbage"), "not of the form tcp/HOST:PORT")

@@ -10,6 +10,7 @@ import argparse
 import asyncio
 import json
 import logging
+import math
 import sys
 from collections.abc import Callable
 
@@ -21,12 +22,26 @@ from topics.runtime.module import Module
 
 
 def _pairs(items: list[str], what: str) -> dict[str, str]:
+    """KEY=VALUE options; ValueError names the bad one."""
     out = {}
     for item in items:
         k, sep, v = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--{what} {item!r}: expected KEY=VALUE")
+        if not sep or not k:
+            raise ValueError(f"--{what} {item!r}: expected KEY=VALUE")
         out[k] = v
+    return out
+
+
+def _timeouts(items: list[str]) -> dict[str, float]:
+    out = {}
+    for k, v in _pairs(items, "timeout").items():
+        try:
+            s = float(v)
+        except ValueError:
+            raise ValueError(f"--timeout {k}={v}: {v!r} is not a number of seconds") from None
+        if not math.isfinite(s) or s <= 0:
+            raise ValueError(f"--timeout {k}={v}: seconds must be a finite number above 0")
+        out[k] = s
     return out
 
 
@@ -61,7 +76,11 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
     except (json.JSONDecodeError, ValidationError) as exc:
         print(f"error: parameters of {args.entry}: {exc}", file=sys.stderr)
         return 2
-    timeouts = {k: float(v) for k, v in _pairs(args.timeout, "timeout").items()}
+    try:
+        timeouts = _timeouts(args.timeout)
+        remaps = _pairs(args.remap, "remap")
+    except ValueError as exc:
+        ap.error(str(exc))  # exit 2, with the usage
     if args.nice:
         import os
 
@@ -70,7 +89,7 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
     bus = Bus(BusConfig.from_env())
     mark("session open")
     module = cls(args.name or cls.__name__, params, bus, computer=args.computer,
-                 remaps=_pairs(args.remap, "remap"), timeouts=timeouts, restarts=args.restarts)
+                 remaps=remaps, timeouts=timeouts, restarts=args.restarts)
     try:
         asyncio.run(module.run())
     finally:
