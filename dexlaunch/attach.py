@@ -60,7 +60,13 @@ class Attach:
     def take_slot(self, bus: Bus) -> None:
         """Hold the attach token and wait until the owner's copy is gone."""
         holder = f"{socket.gethostname()}:{os.getpid()}"
-        bus.token(attach_key(self.spec.computer, self.spec.name))
+        key = attach_key(self.spec.computer, self.spec.name)
+        # A second attach used to wait for the first one's copy to go and then start, while
+        # the launcher, told RELEASE by the first, restarted its own: two copies published.
+        if any(r.ok is not None for r in bus.session.liveliness().get(key, timeout=0.5)):
+            raise AttachError(f"{self.spec.name} is attached already (another `dexlaunch "
+                              "attach` holds it); stop that one first")
+        bus.token(key)
         pub = bus.publisher("dex/control/launch")
         deadline = time.monotonic() + self.handover_s
         while self._alive(bus):

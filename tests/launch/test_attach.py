@@ -47,6 +47,12 @@ def test_attach_takes_over_the_slot_and_hands_it_back(tmp_path: Path) -> None:
         assert len(children) == 1
         time.sleep(0.5)
         assert la.started()["tick"] == [own], "the launcher restarted its copy while attached"
+        # A second attach is refused while this one holds the slot (it used to wait, then
+        # start beside the launcher's own copy once the first one's module went).
+        second = subprocess.run([PY, "-m", "dexlaunch", "attach", str(man), "tick"], cwd=REPO,
+                                capture_output=True, text=True, timeout=60)
+        assert second.returncode != 0 and "attached already" in second.stderr, second.stderr
+        assert "Traceback" not in second.stderr
 
         att.send_signal(signal.SIGINT)  # Ctrl-C in the attached terminal
         assert att.wait(timeout=15) == 0
