@@ -31,6 +31,22 @@ class FrameNotDue(CameraDisconnected):
     the recording over)."""
 
 
+class BadFrame(CameraError):
+    """One frame of a recording cannot be decoded (a truncated or foreign file in an image
+    folder): the recording skips it, counts it, and plays on."""
+
+
+class TruncatedRecording(CameraDisconnected):
+    """A video file's frame `index` cannot be decoded, though its container says there are
+    more. After frames did decode, the recording ends there (or loops from there); before any
+    did, the file is not readable (yet) and is reopened like a vanished camera."""
+
+    def __init__(self, message: str, index: int, reason: str) -> None:
+        super().__init__(message)
+        self.index = index
+        self.reason = reason
+
+
 class EndOfStream(CameraError):
     """A recording played to its end (and does not loop)."""
 

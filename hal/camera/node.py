@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from hal.camera.errors import CameraError
 from hal.camera.pump import CameraPump
 from hal.camera.spec import parse_spec
-from topics.messages import ModuleStatus
+from topics.messages import ModuleState, ModuleStatus
 from topics.registry import concrete
 from topics.runtime import Module
 
@@ -89,6 +89,8 @@ class CameraNode(Module):
         s = self.pump.stats if hasattr(self, "pump") else None
         if s is not None:
             st.dropped[self.topic] = st.dropped.get(self.topic, 0) + s.dropped
+            if st.state == ModuleState.RUNNING and not s.connected and not s.finished:
+                st.state = ModuleState.DEGRADED  # no camera (yet, or any more): being retried
             if not self.message:
                 warn = f"; {self.pump.rate_warning}" if self.pump.rate_warning else ""
                 st.message = s.summary() + warn

@@ -36,6 +36,7 @@ log = logging.getLogger("hal.camera")
 #: (spec fps=, else its sidecar, else the container rate) and is decimated to the node's rate.
 FPS_SCHEMES = ("v4l2", "iidc")
 RETRY_MIN_S, RETRY_MAX_S = 0.2, 2.0
+YUV422 = (PixelEncoding.YUYV, PixelEncoding.UYVY)
 
 
 @dataclass
@@ -47,15 +48,20 @@ class PumpStats:
     decimated: int = 0  # frames left out to hold the node's rate
     reconnects: int = 0  # times the camera came back after it was lost
     retries: int = 0  # failed attempts to open it
+    bad: int = 0  # frames skipped because they cannot be decoded (a broken file in a folder)
+    cropped: int = 0  # odd-width frames cut to an even width for YUV 4:2:2
     connected: bool = False
     finished: bool = False  # a recording ended
     last_error: str = ""
+    last_bad: str = ""  # why the last bad frame was skipped
 
     def summary(self) -> str:
         state = "connected" if self.connected else ("finished" if self.finished else "waiting for camera")
         text = (f"{state}; frames {self.frames} published {self.published} dropped {self.dropped} "
-                f"late {self.late} reconnects {self.reconnects} retries {self.retries}")
-        return text + (f"; last error: {self.last_error}" if self.last_error else "")
+                f"late {self.late} reconnects {self.reconnects} retries {self.retries} "
+                f"bad {self.bad} cropped {self.cropped}")
+        text += f"; last error: {self.last_error}" if self.last_error else ""
+        return text + (f"; last bad frame: {self.last_bad}" if self.last_bad else "")
 
 
 def with_fps(spec: CameraSpec, fps: float) -> CameraSpec:
@@ -98,6 +104,8 @@ class CameraPump:
         # next frame overwrites the last message's data.
         self.reuse_buffer = reuse_buffer
         self._out: np.ndarray | None = None
+        self._bad_seen = 0  # the open camera's bad_frames already counted
+        self._crop_warned = False
 
     # ---- one camera session ------------------------------------------------------------------
     def open(self) -> Camera:
@@ -114,6 +122,7 @@ class CameraPump:
         if self.fps and info.fps and info.fps < self.fps * 0.95:
             self.rate_warning = f"camera gives {info.fps:g} fps, less than the {self.fps:g} asked"
         self._gaps.reset()
+        self._bad_seen = 0
         self.camera = cam
         self.stats.connected = True
         return cam
@@ -124,7 +133,8 @@ class CameraPump:
         arrival = time.monotonic_ns()
         self.stats.frames += 1
         gap = self._gaps.feed(frame.sequence)
-        self.stats.dropped += gap
+        bad = self._count_bad(cam)
+        self.stats.dropped += max(0, gap - bad)  # a skipped bad frame is no device drop
         if self._late is not None and self._late.feed(arrival, gap):
             self.stats.late += 1
         if self._decimator is not None and not self._decimator.keep(frame.stamp_ns):
@@ -135,7 +145,33 @@ class CameraPump:
         self.stats.published += 1
         return msg
 
+    def _count_bad(self, cam: Camera) -> int:
+        """Frames the camera skipped as undecodable since the last read (recordings only)."""
+        total = getattr(cam, "bad_frames", 0)
+        new, self._bad_seen = total - self._bad_seen, total
+        if new > 0:
+            self.stats.bad += new
+            reason = getattr(cam, "last_bad", "")
+            if reason != self.stats.last_bad:
+                log.warning("camera %s: %s; skipped", self.camera_id, reason)
+            self.stats.last_bad = reason
+        return max(0, new)
+
+    def _even_width(self, frame: Frame) -> None:
+        """Cut an odd-width frame to an even width when the bus encoding is YUV 4:2:2, which
+        pairs the pixels of a row (the height may be odd). Counted, and logged once."""
+        if self.encoding not in YUV422 or frame.encoding in YUV422 or frame.width % 2 == 0:
+            return
+        if not self._crop_warned:
+            log.warning("camera %s: frames are %dx%d; cropped to %dx%d for %s (YUV 4:2:2 needs "
+                        "an even width)", self.camera_id, frame.width, frame.height,
+                        frame.width - 1, frame.height, self.encoding.value)
+            self._crop_warned = True
+        frame.data = frame.data[:, : frame.width - 1]
+        self.stats.cropped += 1
+
     def message(self, frame: Frame) -> CameraFrame:
+        self._even_width(frame)
         out = self._out_buffer(frame.height, frame.width) if self.reuse_buffer else None
         frame.data = convert(frame.data, frame.encoding, self.encoding, out)
         frame.encoding = self.encoding

@@ -1,7 +1,8 @@
 """`images:DIR/*.png?fps=10`: a folder of images, in sorted name order, as a camera.
 
 Timing: `fps=` if given, else the sidecar DIR/timestamps.csv (hal.camera.files.timestamps). A
-plain directory means every file in it (DIR/*).
+plain directory means every file in it (DIR/*). A file that cannot be decoded (cut short, not an
+image) is skipped and counted (BadFrame); a folder where none decodes is not there (yet).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from hal.camera.errors import CameraDisconnected, CameraError, CameraNotFound
+from hal.camera.errors import BadFrame, CameraDisconnected, CameraError, CameraNotFound
 from hal.camera.files.common import PARAMS
 from hal.camera.files.playback import PlaybackCamera
 from hal.camera.files.timeline import Timeline
@@ -57,32 +58,43 @@ class ImageFolderCamera(PlaybackCamera):
         if opts["fps"] is None and rows is None:
             raise spec.error("fps", f"no ?fps= and no {sidecar}: say the frame rate")
         super().__init__(spec, Timeline(len(self.files), opts["fps"], rows), opts["loop"], opts["pace"], opts["stamps"])
-        first = self._load(0)
-        self.info.height, self.info.width = first.shape[:2]
+        self._first: tuple[int, np.ndarray] | None = None
+        self._first = self._probe()
+        self.info.height, self.info.width = self._first[1].shape[:2]
         self.info.description = f"{len(self.files)} images in {self.folder}"
-        self._first: np.ndarray | None = first
+
+    def _probe(self) -> tuple[int, np.ndarray]:
+        """The first image that decodes (for the size); the others are skipped when played."""
+        reason = ""
+        for index in range(len(self.files)):
+            try:
+                return index, self._load(index)
+            except BadFrame as exc:
+                reason = str(exc)
+        raise CameraNotFound(f"camera {self.spec.text}: none of the {len(self.files)} image "
+                             f"files decodes; last: {reason}")
 
     def _load(self, index: int) -> np.ndarray:
-        first = getattr(self, "_first", None)
-        if index == 0 and first is not None:
+        first = self._first
+        if first is not None and index == first[0]:
             self._first = None  # decoded once already, by the size probe
-            return first
+            return first[1]
         path = self.files[index]
         try:
             data = path.read_bytes()
         except FileNotFoundError:
             raise CameraDisconnected(f"camera {self.spec.text}: {path} disappeared") from None
         except OSError as exc:
-            raise CameraError(f"camera {self.spec.text}: cannot read image {path}: "
-                              f"{exc.strerror or exc}") from None
+            raise BadFrame(f"camera {self.spec.text}: cannot read image {path}: "
+                           f"{exc.strerror or exc}") from None
         if truncated_jpeg(path, data):
             # libjpeg decodes what is there, pads the rest grey and only warns
             # ("Premature end of JPEG file"), so cv2 would hand back a broken frame.
-            raise CameraError(f"camera {self.spec.text}: cannot decode image {path}: "
-                              "truncated JPEG (no end-of-image marker)")
+            raise BadFrame(f"camera {self.spec.text}: cannot decode image {path}: "
+                           "truncated JPEG (no end-of-image marker)")
         img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
         if img is None:
-            raise CameraError(f"camera {self.spec.text}: cannot decode image {path}")
+            raise BadFrame(f"camera {self.spec.text}: cannot decode image {path}")
         return img
 
 

@@ -11,7 +11,13 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from hal.camera.base import CameraInfo
-from hal.camera.errors import EndOfStream, FrameNotDue
+from hal.camera.errors import (
+    BadFrame,
+    CameraDisconnected,
+    EndOfStream,
+    FrameNotDue,
+    TruncatedRecording,
+)
 from hal.camera.files.timeline import Timeline
 from hal.camera.frame import Frame
 from hal.camera.pacing import Pacer
@@ -52,6 +58,10 @@ class CloseSignal:
 class PlaybackCamera(ABC):
     """Plays `timeline` frames; subclasses decode frame `index` in `_load` (BGR, h x w x 3).
 
+    `_load` raises BadFrame for a frame to skip (counted in `bad_frames`, its reason in
+    `last_bad`), and TruncatedRecording where a file cut short ends: after frames did decode,
+    the recording ends there (`truncation` says where), or with `loop` plays 0 .. index-1.
+
     stamps: "live" stamps each frame with the wall-clock time it was due (what a live camera's
     driver would report); "recorded" stamps it with the sidecar's capture time.
     """
@@ -63,6 +73,9 @@ class PlaybackCamera(ABC):
         self.pace = pace
         self.stamps = stamps
         self.dropped = 0
+        self.bad_frames = 0  # frames skipped because they cannot be decoded
+        self.last_bad = ""
+        self.truncation = ""  # where a file cut short ended the recording
         self.k = 0
         self.pacer = Pacer(late_ns=timeline.period_ns)
         self._closed = CloseSignal()
@@ -78,13 +91,10 @@ class PlaybackCamera(ABC):
     def read(self, timeout_s: float = 1.0) -> Frame:
         """Frame k when it is due; FrameNotDue if that is more than `timeout_s` away (the
         frame is kept for the next read)."""
-        if self.k >= self.timeline.n and not self.loop:
-            raise EndOfStream(f"camera {self.spec.text}: end of recording after {self.k} frames")
+        self._check_end()
         if self._pending is None or self._pending[0] != self.k:
-            index = self.timeline.index(self.k)
-            if index == 0 and self.k > 0:
-                self._rewind()
-            self._pending = (self.k, self._load(index))
+            img = self._decode_next()
+            self._pending = (self.k, img)
         img = self._pending[1]
         due_ns = time.monotonic_ns()
         if self.pace:
@@ -110,3 +120,34 @@ class PlaybackCamera(ABC):
 
     def close(self) -> None:
         self._closed.set()
+
+    def _check_end(self) -> None:
+        if self.k >= self.timeline.n and not self.loop:
+            raise EndOfStream(self.truncation or
+                              f"camera {self.spec.text}: end of recording after {self.k} frames")
+
+    def _decode_next(self) -> np.ndarray:
+        """Frame k decoded; frames that cannot be decoded are skipped (k moves on past them)."""
+        skipped = 0
+        while True:
+            index = self.timeline.index(self.k)
+            if index == 0 and self.k > 0:
+                self._rewind()
+            try:
+                return self._load(index)
+            except BadFrame as exc:
+                self.bad_frames += 1
+                self.last_bad = str(exc)
+                skipped += 1
+                if skipped >= self.timeline.n:  # a whole lap and nothing decodes
+                    raise CameraDisconnected(f"camera {self.spec.text}: no frame of the recording "
+                                             f"decodes; last: {exc}") from None
+                self.k += 1
+                self._check_end()
+            except TruncatedRecording as exc:
+                if index == 0 or self.k != index:
+                    raise  # nothing decoded yet, or the file changed in a later lap: reopen
+                self.truncation = (f"camera {self.spec.text}: recording ends at frame {index} "
+                                   f"of {self.timeline.n}: {exc.reason}")
+                self.timeline = self.timeline.truncated(index)
+                self._check_end()  # without loop: the end; with loop: on from frame 0

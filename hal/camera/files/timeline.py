@@ -36,6 +36,11 @@ class Timeline:
             self.loop_ns = round(n_frames * 1e9 / self.fps)
         self.loop_seq = (rows[-1].sequence - rows[0].sequence + 1) if rows else n_frames
 
+    def truncated(self, n_frames: int) -> Timeline:
+        """The same timing for only the first `n_frames` frames (a file cut short)."""
+        rows = self.rows[:n_frames] if self.rows is not None else None
+        return Timeline(n_frames, None if self.timed_by_rows else self.fps, rows)
+
     def index(self, k: int) -> int:
         return k % self.n
 

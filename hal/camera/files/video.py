@@ -12,7 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from hal.camera.errors import CameraDisconnected, CameraError, CameraNotFound
+from hal.camera.errors import CameraDisconnected, CameraError, CameraNotFound, TruncatedRecording
 from hal.camera.files.common import FPS_MAX, FPS_MIN, PARAMS
 from hal.camera.files.playback import PlaybackCamera
 from hal.camera.files.timeline import Timeline
@@ -22,9 +22,11 @@ from hal.camera.spec import CameraSpec
 
 
 def _open_capture(path: Path, spec: CameraSpec) -> cv2.VideoCapture:
+    # Not decodable may mean not decodable yet (a file still being written, or being replaced):
+    # CameraNotFound, so the node retries it with back-off instead of giving up.
     cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
     if not cap.isOpened():
-        raise CameraError(f"camera {spec.text}: OpenCV (FFMPEG) cannot decode {path}")
+        raise CameraNotFound(f"camera {spec.text}: OpenCV (FFMPEG) cannot decode {path}")
     return cap
 
 
@@ -40,7 +42,7 @@ class VideoFileCamera(PlaybackCamera):
         n = int(self.cap.get(cv2.CAP_PROP_FRAME_COUNT))
         if n <= 0:
             self.cap.release()
-            raise CameraError(f"camera {spec.text}: {self.path} reports no frames")
+            raise CameraNotFound(f"camera {spec.text}: {self.path} reports no frames")
         rows = read_timestamps(sidecar_for_video(self.path))
         if rows is not None and len(rows) != n:
             self.cap.release()
@@ -66,7 +68,15 @@ class VideoFileCamera(PlaybackCamera):
         if not ok or img is None:
             if not self.path.is_file():
                 raise CameraDisconnected(f"camera {self.spec.text}: {self.path} disappeared")
-            raise CameraDisconnected(f"camera {self.spec.text}: cannot decode frame {index} of {self.path}")
+            probe = cv2.VideoCapture(str(self.path), cv2.CAP_FFMPEG)
+            readable = probe.isOpened()
+            probe.release()
+            if not readable:  # replaced by something that is not (yet) a video: reopen later
+                raise CameraDisconnected(f"camera {self.spec.text}: OpenCV (FFMPEG) cannot "
+                                         f"decode {self.path} any more")
+            # A container that promises more frames than its data holds: a file cut short.
+            reason = f"cannot decode frame {index}"
+            raise TruncatedRecording(f"camera {self.spec.text}: {reason} of {self.path}", index, reason)
         return img
 
     def _rewind(self) -> None:
