@@ -79,6 +79,9 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         code = att.run_foreground([sys.executable, "-m", "pdb"] if args.pdb else None)
         att.release()
+        if code < 0:  # killed by a signal: the shell's 128 + N (sys.exit(-9) gave 247)
+            print(f"dexlaunch attach: {spec.name} was killed by signal {-code}", file=sys.stderr)
+            return 128 - code
         return code
     finally:
         bus.close()

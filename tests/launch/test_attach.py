@@ -94,3 +94,28 @@ def test_user_errors_of_attach_and_ps_are_plain(tmp_path: Path) -> None:
     assert alone.returncode == 1 and "no launcher reachable" in alone.stderr
     for out in (bad, unknown, alone):
         assert "Traceback" not in out.stderr
+
+
+def test_attach_of_a_module_killed_by_a_signal_exits_128_plus_the_signal(tmp_path: Path) -> None:
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "att.yaml", "att9", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
+         "params": {"rate_hz": 20, "offset": 1.0}}])
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    att = None
+    try:
+        assert la.wait_line("pc/tick: running", 20), la.text()
+        att = subprocess.Popen([PY, "-m", "dexlaunch", "attach", str(man), "tick"], cwd=REPO,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert wait_until(lambda: len(psutil.Process(att.pid).children()) == 1, 20)
+        psutil.Process(att.pid).children()[0].kill()
+        _out, err = att.communicate(timeout=20)
+        assert att.returncode == 128 + signal.SIGKILL, err  # was 247 (sys.exit(-9))
+        assert "killed by signal 9" in err
+        assert la.wait_line("pc/tick: started pid", 20, after=0.0)
+        assert la.stop(signal.SIGINT) == 0, la.text()
+    finally:
+        if att is not None and att.poll() is None:
+            att.kill()
+            att.wait(timeout=5)
+        la.close()
