@@ -66,4 +66,5 @@ class SickNode(Module):
         self.state = ModuleState.RUNNING if d.connected else ModuleState.DEGRADED
         self.message = (f"{d.state}; scans {st.scans}, lost {st.scans_lost}, "
                         f"crc {st.parser.get('crc_errors', 0)}, "
+                        f"truncated {st.parser.get('truncated', 0)}, bad {st.bad_scans}, "
                         f"resyncs {st.parser.get('resyncs', 0)}, reconnects {st.disconnects}")

@@ -20,7 +20,7 @@ from modules.lanegeom.rotation import Mount
 from tests.conftest import REPO, free_port
 from topics.bus import ENV_BUS, Bus, BusConfig
 from topics.bus.subscriber import declare_decoding
-from topics.messages import LidarScan, RangeFlag
+from topics.messages import LidarScan, ModuleStatus, RangeFlag
 
 TOPIC = "dex/lidar/road/scan"
 
@@ -38,6 +38,9 @@ def test_node_publishes_scans_with_the_calibration_id(tmp_path: Path) -> None:
             got.append(msg)
 
     sub = declare_decoding(bus.session, TOPIC, LidarScan, on_scan)
+    statuses: list[str] = []
+    status_sub = declare_decoding(bus.session, "dex/status/lidar_road", ModuleStatus,
+                                  lambda _k, m: statuses.append(m.message))
     env = dict(os.environ, **{ENV_BUS: BusConfig(connect=[ep]).to_json()})
     params = {"port": str(tmp_path / "lms"), "baud": 500000, "calibration": str(cal)}
     with Emulator(tmp_path / "lms") as emu:
@@ -47,7 +50,7 @@ def test_node_publishes_scans_with_the_calibration_id(tmp_path: Path) -> None:
             cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
             deadline = time.monotonic() + 20
-            while time.monotonic() < deadline and len(got) < 30:
+            while time.monotonic() < deadline and (len(got) < 30 or not statuses):
                 time.sleep(0.05)
         finally:
             proc.send_signal(signal.SIGTERM)
@@ -59,10 +62,13 @@ def test_node_publishes_scans_with_the_calibration_id(tmp_path: Path) -> None:
         out = proc.stdout.read() if proc.stdout else ""
         mode_after = emu.device.operating_mode
     sub.undeclare()
+    status_sub.undeclare()
     bus.close()
     assert len(got) >= 30, f"only {len(got)} scans on {TOPIC}; node said:\n{out[-2000:]}"
     assert rc == 0, out[-2000:]
     assert mode_after == 0x25  # the node stopped the stream (20h 25h) on exit
+    # Every way a scan is lost is in the status: damaged (crc), cut short, impossible layout.
+    assert any(all(f" {w} " in m for w in ("crc", "truncated", "bad", "resyncs")) for m in statuses), statuses
     scan = got[-1]
     assert scan.calibration_id == "lidar_road_test" and scan.lidar_id == "road"
     assert len(scan.ranges) == len(scan.flags) == len(scan.reflectivity) == 181
