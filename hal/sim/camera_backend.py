@@ -29,6 +29,7 @@ from hal.camera.frame import Frame
 from hal.camera.registry import register_backend
 from hal.camera.spec import CameraSpec, Param, choice, flag, positive_float
 from hal.sim.rig import cameras
+from hal.vehicle.convert import wrap_heading
 from topics.messages import PixelEncoding
 
 PARAMS = {
@@ -131,7 +132,7 @@ class SimCamera:
         return a.model_copy(update={
             "latitude": a.latitude + u * (b.latitude - a.latitude),
             "longitude": a.longitude + u * (b.longitude - a.longitude),
-            "heading": (a.heading + u * dh) % 360.0,
+            "heading": wrap_heading(a.heading + u * dh),
             "stamp": a.stamp + int(u * (b.stamp - a.stamp)),
         })
 

@@ -18,6 +18,7 @@ from hal.sim.gps import ControllerGps, GpsModel
 from hal.sim.map_path import MapPath
 from hal.sim.vehicle_controller import ControllerCore, start_state
 from hal.sim.world import World
+from hal.vehicle.convert import wrap_heading
 from hal.vehicle.protocol import WireBreadcrumbs
 from topics.messages import PhysicalState, TruePose
 
@@ -67,5 +68,5 @@ def run_lockstep(world: World, follow: str = "map", duration: float | None = Non
 def _true_pose(world: World, core: ControllerCore, stamp: int) -> TruePose:
     s = core.state
     lat, lon = core.true_latlon()
-    return TruePose(stamp=stamp, source="sim_vehicle", x=s.x, y=s.y, heading=math.degrees(s.heading) % 360.0,
+    return TruePose(stamp=stamp, source="sim_vehicle", x=s.x, y=s.y, heading=wrap_heading(math.degrees(s.heading)),
                     latitude=lat, longitude=lon, speed=s.speed, yaw_rate=math.degrees(s.yaw_rate))

@@ -39,6 +39,7 @@ from hal.sim.bicycle import (
     pure_pursuit,
     step,
 )
+from hal.vehicle.convert import wrap_heading
 from hal.vehicle.link import Addr, Link, Received, parse_addr
 from hal.vehicle.protocol import MsgType, WireBreadcrumbs, WireState, encode_state
 from hal.vehicle.signals import stop_event
@@ -166,7 +167,7 @@ class ControllerCore:
         lat, lon = self.frame.to_latlon(s.x + err[0], s.y + err[1])
         return WireState(
             stamp=stamp_ns, latitude=float(lat), longitude=float(lon),
-            heading=(math.degrees(s.heading) + dh) % 360.0, speed=s.speed,
+            heading=wrap_heading(math.degrees(s.heading) + dh), speed=s.speed,
             yaw_rate=math.degrees(s.yaw_rate), acceleration=s.accel,
             steering=math.degrees(s.steer), gps_ok=ok,
         )
@@ -273,7 +274,7 @@ class SimVehicleController(Module):
             width = core.crumbs.lane_width if core.crumbs else 3.6
             self.truth.put(TruePose(
                 stamp=self.clock.now_ns(), source=self.name, x=s.x, y=s.y,
-                heading=math.degrees(s.heading) % 360.0, latitude=lat, longitude=lon, speed=s.speed,
+                heading=wrap_heading(math.degrees(s.heading)), latitude=lat, longitude=lon, speed=s.speed,
                 yaw_rate=math.degrees(s.yaw_rate),
                 lateral_error=core.track.lateral if core.track else 0.0, lane_width=width))
 

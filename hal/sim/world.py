@@ -18,6 +18,7 @@ from hal.sim.distortion import MapDistortion, true_warp
 from hal.sim.presets import Preset, preset
 from hal.sim.route import Piece, pieces_from_lanes, pieces_from_mdf
 from hal.sim.scenario import Scenario
+from hal.vehicle.convert import wrap_heading
 from modules.roadnet import LaneId, RoadGraph, load_rndf
 from modules.roadnet.centerline import Polyline
 
@@ -197,7 +198,7 @@ class World:
         h = c.heading_at(st.s)
         right = np.array([np.cos(np.radians(h)), -np.sin(np.radians(h))])
         p = p + right * st.lateral
-        return float(p[0]), float(p[1]), float((h + st.heading_error) % 360.0)
+        return float(p[0]), float(p[1]), wrap_heading(float(h + st.heading_error))
 
     def road_near(self, lo: NDArray[np.float64], hi: NDArray[np.float64], coarse: bool = False) -> RoadPatch:
         """The lane segments that matter for points inside the box [lo, hi] (east, north).
