@@ -23,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
+    import sys
     import threading
     import time
     from collections import Counter
@@ -72,8 +73,12 @@ def run(args: argparse.Namespace) -> int:
                      "kb_per_s": round(nbytes[key] / args.duration / 1e3, 1)})
     if args.json:
         print(json.dumps(rows, indent=1))
-    elif not rows:
-        print(f"no messages in {args.duration:g} s on {', '.join(bus.config.connect)}")
+        return 0 if rows else 1
+    if not rows:
+        # A live session sends statuses at 1 Hz at least: nothing at all means none was reached.
+        print(f"error: no messages in {args.duration:g} s on {', '.join(bus.config.connect)}: "
+              "is `dexlaunch up` running there (--connect)?", file=sys.stderr)
+        return 1
     else:
         print(f"{'topic':<34} {'model':<16} {'rate':>8} {'expected':>9} {'kB/s':>9}")
         for r in rows:

@@ -216,6 +216,10 @@ def _run(args: argparse.Namespace, holder: list[Zygote]) -> int:
     gc.freeze()  # the imported modules stay out of every later collection (idle CPU)
     gc.enable()
     code = asyncio.run(launcher.run(args.duration))
+    import signal
+
+    # Every module is stopped: a late Ctrl-C must not turn the exit into a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if isinstance(report, TableReport):
         out.write("\n" + "\n".join([*report.events, *report.final_lines()]) + "\n")  # below the last table
     out.close()

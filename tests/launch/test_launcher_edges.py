@@ -218,3 +218,9 @@ def test_bad_module_and_ps_options_are_usage_errors() -> None:
                        text=True, timeout=60)
     assert_refused(r, "'fast' is not a number of seconds")
     assert_refused(dexlaunch("ps", "--connect", "garbage"), "not of the form tcp/HOST:PORT")
+
+
+def test_topics_with_no_session_fails() -> None:
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    r = dexlaunch("topics", "--connect", ep, "--duration", "1")
+    assert_refused(r, f"no messages in 1 s on {ep}", code=1)
