@@ -21,3 +21,11 @@ def assert_refused(r: subprocess.CompletedProcess[str], *needles: str, code: int
     assert "Traceback" not in r.stderr, r.stderr
     for n in needles:
         assert n in r.stderr, (n, r.stderr)
+
+
+def echo_process(ep: str, topic: str, count: int, timeout_s: float = 20) -> subprocess.Popen[str]:
+    """`dexlaunch echo TOPIC --json --count N` on `ep`, running; the caller communicates."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "dexlaunch", "echo", topic, "--connect", ep, "--json",
+         "--count", str(count), "--timeout", f"{timeout_s:g}"],
+        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -6,16 +6,13 @@ import json
 import subprocess
 import sys
 
-from tests.cli import dexlaunch
+from tests.cli import dexlaunch, echo_process
 from tests.conftest import REPO
 
 
 def test_pub_to_echo(hub) -> None:
     _bus, ep = hub
-    echo = subprocess.Popen(
-        [sys.executable, "-m", "dexlaunch", "echo", "dex/vehicle/state", "--connect", ep,
-         "--json", "--count", "3", "--timeout", "20"],
-        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    echo = echo_process(ep, "dex/vehicle/state", 3)
     try:
         pub = dexlaunch("pub", "dex/vehicle/state", "{latitude: 41.5, longitude: -81.6, heading: 90}",
                         "--connect", ep, "--rate", "20", "--count", "60")

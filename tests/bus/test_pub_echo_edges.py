@@ -4,13 +4,11 @@ bad input, exit 1 when nothing was reached, never a traceback, never a false suc
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-from tests.cli import dexlaunch
-from tests.conftest import REPO, free_port
+from tests.cli import dexlaunch, echo_process
+from tests.conftest import free_port
 
 STATE = "{latitude: 41.5, longitude: -81.6, heading: 90}"
 
@@ -93,10 +91,7 @@ def test_pub_with_router_but_no_subscriber_exits_1(hub) -> None:
 
 def test_count_without_rate_sends_them_all(hub) -> None:
     _bus, ep = hub
-    echo = subprocess.Popen(
-        [sys.executable, "-m", "dexlaunch", "echo", "dex/vehicle/state", "--connect", ep,
-         "--json", "--count", "3", "--timeout", "20"],
-        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    echo = echo_process(ep, "dex/vehicle/state", 3)
     try:
         # The echo must be subscribed before pub's single burst: wait until pub can see it.
         for _ in range(20):
