@@ -47,6 +47,9 @@ class LidarRoadParams(BaseModel):
     half_width: float = Field(10.0, gt=0, description="m: detections farther to the side are ignored")
     memory: float = Field(10.0, gt=0, description="m: accumulated detections this far behind are dropped (longer bends fits in turns)")
     max_scans: int = Field(400, ge=1, description="accumulated detections older than this many scans are dropped")
+    ahead: float = Field(80.0, gt=0, description="m: accumulated detections farther ahead (or to the side than "
+                         "half_width) are dropped: the LMS291 reaches 80 m, so only a wrong motion puts "
+                         "one there (a glitched scan stamp moved points 1.8e9 m ahead, into a fit)")
     cluster_gap: float = Field(0.6, gt=0, description="m: lateral gap that separates two lines' points")
     min_span: float = Field(2.0, gt=0, description="m of road a cluster must cover before it is fitted")
     short_span: float = Field(4.0, gt=0, description="m: clusters covering less get 1st-order fits (cf. 7.2.3)")
@@ -77,6 +80,12 @@ class LidarRoad:
         self.ages = np.zeros(0, dtype=np.int32)
         self.false_paint = np.zeros((0, 2))
 
+    def clear(self) -> None:
+        """Forget the accumulated detections (a gap in the scans, an unknown motion)."""
+        self.points = np.zeros((0, 2))
+        self.kinds = np.zeros(0, dtype=np.int8)
+        self.ages = np.zeros(0, dtype=np.int32)
+
     def features(self, scan: LidarScan, cal: LidarCalibration) -> ScanFeatures:
         p = self.p
         r = np.where(np.asarray(scan.flags) == 0, np.asarray(scan.ranges, dtype=float), np.nan)
@@ -100,7 +109,10 @@ class LidarRoad:
         """Accumulate one scan's detections; `motion` is the vehicle's move since the last scan."""
         p = self.p
         if motion is not None and len(self.points):
-            self.points = apply_to_points(motion, self.points)
+            if not all(np.isfinite((motion.dx, motion.dy, motion.dheading))):
+                self.clear()  # where the old detections are now is unknown (thesis 6.5)
+            else:
+                self.points = apply_to_points(motion, self.points)
         self.ages += 1
         f = self.features(scan, cal)
         new = np.vstack([f.curbs, f.paint])
@@ -109,7 +121,9 @@ class LidarRoad:
         self.points = np.vstack([self.points, new[keep]])
         self.kinds = np.r_[self.kinds, kinds[keep]]
         self.ages = np.r_[self.ages, np.zeros(int(keep.sum()), np.int32)]
-        alive = (self.points[:, 1] >= -p.memory) & (self.ages <= p.max_scans)
+        pts = self.points
+        alive = ((pts[:, 1] >= -p.memory) & (pts[:, 1] <= p.ahead) & (np.abs(pts[:, 0]) <= p.half_width)
+                 & (self.ages <= p.max_scans))
         self.points, self.kinds, self.ages = self.points[alive], self.kinds[alive], self.ages[alive]
         self.false_paint = f.false_paint
         return f

@@ -14,6 +14,9 @@ from modules.lidar_road.core import LidarRoad, LidarRoadParams, motion_between
 from topics.messages import LidarScan
 from topics.runtime import Module
 
+#: Longest scan-to-scan time the vehicle's motion is integrated over (the LMS sends 75 scans/s).
+MAX_SCAN_GAP_S = 1.0
+
 
 class Params(BaseModel):
     model_config = {"extra": "forbid"}
@@ -43,8 +46,15 @@ class LidarRoadNode(Module):
     def on_scan(self, scan: LidarScan) -> None:
         st = self.vehicle.get()
         motion = None
-        if st is not None and self.last_stamp is not None and scan.stamp > self.last_stamp:
-            motion = motion_between(st.speed, st.yaw_rate, (scan.stamp - self.last_stamp) * 1e-9)
+        if self.last_stamp is not None:
+            dt = (scan.stamp - self.last_stamp) * 1e-9
+            if not 0.0 < dt <= MAX_SCAN_GAP_S:
+                # A stamp that goes back or jumps (a device clock glitch, a gap): the move since
+                # the last scan is unknown, and dead-reckoning over it moved the memory by
+                # speed * 1.8e9 s once. Start the accumulation again instead.
+                self.core.clear()
+            elif st is not None:
+                motion = motion_between(st.speed, st.yaw_rate, dt)
         self.last_stamp = scan.stamp
         self.last_scan_stamp = scan.stamp
         self.core.add(scan, self.cal, motion)

@@ -73,6 +73,8 @@ def camera_frames(draw) -> CameraFrame:
     enc = draw(st.sampled_from(list(PixelEncoding)))
     w, h = draw(st.integers(1, 8)), draw(st.integers(1, 6))
     ch = CHANNELS[enc]
+    if ch == 2:  # YUV 4:2:2 frames have an even width (the model refuses an odd one)
+        w = 2 * ((w + 1) // 2)
     shape = (h, w) if ch == 1 else (h, w, ch)
     data = draw(hnp.arrays(np.uint8, shape))
     return CameraFrame(stamp=draw(st.integers(0, 2**62)), camera_id=draw(st.text(max_size=8)),

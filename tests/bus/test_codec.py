@@ -137,3 +137,16 @@ def test_only_array_fields_are_read_as_arrays() -> None:
     assert codec.decode(ModuleStatus, header, b"".join(oob)).timeouts == odd
     header, oob = codec.encode_split(big)
     assert codec.decode(CameraFrame, header, b"".join(oob)).data.shape == (480, 640)
+
+
+def test_an_odd_width_yuv422_frame_is_refused_by_the_model() -> None:
+    # It passed validation, then every camera detector's cvtColor raised on it, frame by frame.
+    import numpy as np
+    import pytest
+    from pydantic import ValidationError
+
+    from topics.messages import CameraFrame
+
+    with pytest.raises(ValidationError, match="needs an even width"):
+        CameraFrame(stamp=1, camera_id="c", encoding="yuyv", width=641, height=2,
+                    data=np.zeros((2, 641, 2), np.uint8))

@@ -72,3 +72,23 @@ def test_without_curbs_confidence_stays_low() -> None:
     det = drive(LidarRoad(), scene_lidar("no_curbs"), 75)
     assert det.fits and all(f.kind is LineKind.PAINT for f in det.fits)
     assert max(f.strength for f in det.fits) <= 0.5
+
+
+def test_a_wrong_motion_never_carries_the_memory_into_a_fit() -> None:
+    # One scan with a glitched stamp made the node dead-reckon over 1.8e9 s: reversing at
+    # 1 m/s moved every remembered point 1.8e9 m ahead, and a fit claimed to hold that far.
+    core = LidarRoad()
+    world = scene_lidar("nqe_curbs")
+    drive(core, world, 40)
+    assert len(core.points)
+    rng = np.random.default_rng(5)
+    core.add(lidar_scan(world, CAL, rng), CAL, motion_between(-1.0, 0.0, 1.8e9))
+    assert (core.points[:, 1] <= core.p.ahead).all()
+    det = core.fit()
+    assert all(f.valid_length <= core.p.ahead for f in det.fits), [f.valid_length for f in det.fits]
+    # A motion that is not a number (a NaN speed in the state) forgets, instead of moving.
+    drive(core, world, 10)
+    core.add(lidar_scan(world, CAL, rng), CAL, motion_between(float("nan"), 0.0, 1 / 75))
+    assert np.isfinite(core.points).all()
+    assert len(core.points) <= len(core.features(lidar_scan(world, CAL, rng), CAL).curbs) + \
+        len(core.features(lidar_scan(world, CAL, rng), CAL).paint) + 5  # one scan's worth

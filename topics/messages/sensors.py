@@ -39,6 +39,10 @@ class CameraFrame(Message):
         want = (self.height, self.width) if ch == 1 else (self.height, self.width, ch)
         if tuple(self.data.shape) != want:
             raise ValueError(f"data shape {tuple(self.data.shape)} != {want} for {self.encoding.value}")
+        if ch == 2 and self.width % 2:
+            # 4:2:2 pairs the pixels of a row: an odd width is no such frame (every camera
+            # detector's cvtColor raised on it, once a frame)
+            raise ValueError(f"width {self.width} is odd: {self.encoding.value} needs an even width")
         return self
 
 
