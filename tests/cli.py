@@ -29,3 +29,13 @@ def echo_process(ep: str, topic: str, count: int, timeout_s: float = 20) -> subp
         [sys.executable, "-m", "dexlaunch", "echo", topic, "--connect", ep, "--json",
          "--count", str(count), "--timeout", f"{timeout_s:g}"],
         cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(proc: subprocess.Popen[str], timeout: float = 30) -> tuple[str, str]:
+    """(stdout, stderr) of a process once it ends; killed if it outlives `timeout`."""
+    try:
+        return proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)

@@ -6,7 +6,7 @@ import json
 import subprocess
 import sys
 
-from tests.cli import dexlaunch, echo_process
+from tests.cli import dexlaunch, echo_process, finish
 from tests.conftest import REPO
 
 
@@ -16,12 +16,9 @@ def test_pub_to_echo(hub) -> None:
     try:
         pub = dexlaunch("pub", "dex/vehicle/state", "{latitude: 41.5, longitude: -81.6, heading: 90}",
                         "--connect", ep, "--rate", "20", "--count", "60")
-        assert pub.returncode == 0, pub.stderr
-        out, err = echo.communicate(timeout=30)
     finally:
-        if echo.poll() is None:
-            echo.kill()
-            echo.wait(timeout=5)
+        out, err = finish(echo)
+    assert pub.returncode == 0, pub.stderr
     assert echo.returncode == 0, err
     msgs = [json.loads(line) for line in out.splitlines()]
     assert len(msgs) == 3

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tests.cli import dexlaunch, echo_process
+from tests.cli import dexlaunch, echo_process, finish
 from tests.conftest import free_port
 
 STATE = "{latitude: 41.5, longitude: -81.6, heading: 90}"
@@ -101,11 +101,8 @@ def test_count_without_rate_sends_them_all(hub) -> None:
             assert "no subscriber" in pub.stderr, pub.stderr
         assert pub.returncode == 0, pub.stderr
         assert "published 3 PhysicalState" in pub.stderr
-        out, err = echo.communicate(timeout=30)
     finally:
-        if echo.poll() is None:
-            echo.kill()
-            echo.wait(timeout=5)
+        out, err = finish(echo)
     assert echo.returncode == 0, err
     assert len([json.loads(line) for line in out.splitlines()]) == 3
 
