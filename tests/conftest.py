@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -32,6 +33,14 @@ def wait_until(pred: Callable[[], Any], timeout: float, step: float = 0.02) -> A
         if got or time.monotonic() > deadline:
             return got
         time.sleep(step)
+
+
+def start_thread(run: Callable[[threading.Event], Any]) -> tuple[threading.Thread, threading.Event]:
+    """`run(stop)` (a Player's, a CameraPump's) on a daemon thread: (thread, stop event)."""
+    stop = threading.Event()
+    th = threading.Thread(target=run, args=(stop,), daemon=True)
+    th.start()
+    return th, stop
 
 
 @pytest.fixture

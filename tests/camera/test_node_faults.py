@@ -17,17 +17,10 @@ from hal.camera import to_bgr
 from hal.camera.pump import CameraPump
 from tests.camera.recordings import value_of, write_avi, write_pngs
 from tests.camera.test_node import start_node, stop
-from tests.conftest import wait_until
+from tests.conftest import start_thread, wait_until
 from topics.bus.subscriber import declare_decoding
 from topics.messages import CameraFrame, ModuleState, ModuleStatus
 from topics.messages import PixelEncoding as E
-
-
-def run_in_thread(pump: CameraPump) -> tuple[threading.Event, threading.Thread]:
-    stop_ev = threading.Event()
-    th = threading.Thread(target=pump.run, args=(stop_ev,), daemon=True)
-    th.start()
-    return stop_ev, th
 
 
 def decodable_frames(path: Path) -> int:
@@ -96,7 +89,7 @@ def test_a_folder_where_nothing_decodes_is_retried_until_it_does(tmp_path: Path)
         p.write_text("still being copied")
     out: list[CameraFrame] = []
     pump = CameraPump(f"images:{folder}?fps=30&loop=1", "c", out.append)
-    stop_ev, th = run_in_thread(pump)
+    th, stop_ev = start_thread(pump.run)
     try:
         assert wait_until(lambda: pump.stats.retries >= 2, 10)
         assert not out and "decodes" in pump.stats.last_error and th.is_alive()
@@ -116,7 +109,7 @@ def test_a_video_file_that_does_not_decode_yet_is_retried(tmp_path: Path) -> Non
     path.write_bytes(b"RIFF\x00\x00")  # a header still being written
     out: list[CameraFrame] = []
     pump = CameraPump(f"file:{path}?fps=30&loop=1", "c", out.append)
-    stop_ev, th = run_in_thread(pump)
+    th, stop_ev = start_thread(pump.run)
     try:
         assert wait_until(lambda: pump.stats.retries >= 2, 10)
         assert "cannot decode" in pump.stats.last_error and th.is_alive()
@@ -132,7 +125,7 @@ def test_a_video_file_replaced_by_garbage_while_playing_is_retried(tmp_path: Pat
     path = write_avi(tmp_path / "rec.avi", 30)
     out: list[CameraFrame] = []
     pump = CameraPump(f"file:{path}?fps=60&loop=1", "c", out.append)
-    stop_ev, th = run_in_thread(pump)
+    th, stop_ev = start_thread(pump.run)
     try:
         assert wait_until(lambda: len(out) >= 3, 10)
         size = path.stat().st_size
@@ -150,7 +143,7 @@ def test_a_truncated_recording_ends_where_its_frames_end(tmp_path: Path) -> None
     cut, good = truncated_avi(tmp_path)
     out: list[CameraFrame] = []
     pump = CameraPump(f"file:{cut}?pace=0", "c", out.append, encoding="bgr8")
-    stop_ev, th = run_in_thread(pump)
+    th, stop_ev = start_thread(pump.run)
     th.join(timeout=20)
     stop_ev.set()
     assert not th.is_alive(), "the truncated recording played on"
@@ -163,7 +156,7 @@ def test_a_truncated_recording_loops_over_the_frames_it_has(tmp_path: Path) -> N
     cut, good = truncated_avi(tmp_path)
     out: list[CameraFrame] = []
     pump = CameraPump(f"file:{cut}?pace=0&loop=1", "c", out.append, encoding="bgr8")
-    stop_ev, th = run_in_thread(pump)
+    th, stop_ev = start_thread(pump.run)
     try:
         assert wait_until(lambda: len(out) >= 2 * good + 5, 20)
     finally:

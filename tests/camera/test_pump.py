@@ -15,7 +15,7 @@ from hal.camera.files.timestamps import StampRow
 from hal.camera.pump import CameraPump, with_fps
 from hal.camera.spec import parse_spec
 from tests.camera.recordings import value_of, write_avi, write_pngs
-from tests.conftest import wait_until
+from tests.conftest import start_thread, wait_until
 from topics.messages import CameraFrame
 from topics.messages import PixelEncoding as E
 
@@ -103,9 +103,7 @@ def test_reconnects_when_the_camera_comes_back(tmp_path: Path) -> None:
     away = tmp_path / "away"
     out: list[CameraFrame] = []
     pump = CameraPump(f"images:{folder}?fps=30&loop=1", "c", out.append)
-    stop = threading.Event()
-    th = threading.Thread(target=pump.run, args=(stop,), daemon=True)
-    th.start()
+    th, stop = start_thread(pump.run)
     try:
         assert wait_until(lambda: len(out) >= 5, 5)
         folder.rename(away)  # the camera is unplugged
@@ -143,9 +141,7 @@ def test_a_recording_slower_than_the_read_timeout_plays_on_instead_of_starting_o
     path = write_avi(tmp_path / "slow.avi", 4)
     out: list[CameraFrame] = []
     pump = CameraPump(f"file:{path}?fps=4", "c", out.append, encoding="bgr8", read_timeout_s=0.05)
-    stop = threading.Event()
-    t = threading.Thread(target=pump.run, args=(stop,), daemon=True)
-    t.start()
+    t, stop = start_thread(pump.run)
     try:
         assert wait_until(lambda: len(out) >= 3, 20)
     finally:

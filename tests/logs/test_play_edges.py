@@ -16,7 +16,7 @@ from logs.mcapfile import McapLogWriter
 from logs.player import Player, PlayOptions
 from logs.reader import LogReader, Record
 from logs.tui import fmt_time
-from tests.conftest import REPO, wait_until
+from tests.conftest import REPO, start_thread, wait_until
 from tests.logs.conftest import DEX, T0, dexlaunch, synthetic_log
 
 LINES = "dex/detect/peer/lines"
@@ -146,9 +146,7 @@ def test_loop_goes_back_to_start(tmp_path: Path) -> None:
     with LogReader(str(log)) as r:
         p = Player([r], got.append, lambda k: k == LINES,
                    PlayOptions(rate=8, loop=True, start_s=1.0, end_s=1.2))
-        stop = threading.Event()
-        th = threading.Thread(target=p.run, args=(stop,), daemon=True)
-        th.start()
+        th, stop = start_thread(p.run)
         try:
             assert wait_until(lambda: len(got) >= 25, 10)
         finally:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 import time
 from pathlib import Path
 
@@ -11,7 +10,7 @@ import numpy as np
 from logs.keys import Act, Action
 from logs.player import Player, PlayOptions
 from logs.reader import LogReader, Record
-from tests.conftest import wait_until
+from tests.conftest import start_thread, wait_until
 from tests.logs.conftest import T0, synthetic_log
 
 
@@ -23,19 +22,12 @@ class Sink:
         self.got.append((time.monotonic(), rec))
 
 
-def start(player: Player) -> tuple[threading.Thread, threading.Event]:
-    stop = threading.Event()
-    th = threading.Thread(target=player.run, args=(stop,), daemon=True)
-    th.start()
-    return th, stop
-
-
 def test_timing_follows_the_log_at_rate_2(tmp_path: Path) -> None:
     path = synthetic_log(tmp_path / "a.mcap", seconds=1.0, hz=50)
     with LogReader(str(path)) as r:
         sink = Sink()
         p = Player([r], sink, lambda k: k == "dex/detect/peer/lines", PlayOptions(rate=2.0))
-        th, _stop = start(p)
+        th, _stop = start_thread(p.run)
         th.join(10)
     assert len(sink.got) == 50
     wall = np.diff([w for w, _ in sink.got])
@@ -52,7 +44,7 @@ def test_seek_step_pause_and_jump(tmp_path: Path) -> None:
         sink = Sink()
         p = Player([r], sink, lambda k: k == "dex/detect/peer/lines",
                    PlayOptions(paused=True, start_s=10.0))
-        th, stop = start(p)
+        th, stop = start_thread(p.run)
         try:
             time.sleep(0.2)
             assert sink.got == [] and p.position() == T0 + 10 * 10**9  # paused: nothing sent
@@ -83,7 +75,7 @@ def test_loop_starts_again(tmp_path: Path) -> None:
     with LogReader(str(path)) as r:
         sink = Sink()
         p = Player([r], sink, lambda k: k == "dex/detect/peer/lines", PlayOptions(rate=8, loop=True))
-        th, stop = start(p)
+        th, stop = start_thread(p.run)
         assert wait_until(lambda: len(sink.got) >= 25, 10)
         stop.set()
         th.join(5)

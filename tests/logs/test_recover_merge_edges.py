@@ -53,6 +53,11 @@ def flip(data: bytes, at: int) -> bytes:
     return bytes(b)
 
 
+def damage_chunk(data: bytes, ref: ChunkRef) -> bytes:
+    """`data` with a byte in the middle of chunk `ref` flipped: a bad CRC there."""
+    return flip(data, ref.offset + ref.length // 2)
+
+
 def data_end(path: Path) -> int:
     """Offset of the data end record: the file cut there has every chunk and no summary."""
     with open(path, "rb") as f:
@@ -150,7 +155,7 @@ def test_recover_skips_a_damaged_middle_chunk_of_an_indexed_file(tmp_path: Path)
         lost = chunk_stamps(good, bad)
         assert lost
         src = tmp_path / f"bad{k}.mcap"
-        src.write_bytes(flip(data, bad.offset + bad.length // 2))
+        src.write_bytes(damage_chunk(data, bad))
         out = tmp_path / f"fixed{k}.mcap"
         r = dexlaunch("log", "recover", str(src), "-o", str(out))
         assert r.returncode == 0, r.stderr
@@ -168,7 +173,7 @@ def test_recover_without_a_summary_scans_on_to_the_next_chunk(tmp_path: Path) ->
     data = good.read_bytes()[: data_end(good)]  # no summary: nothing points at the chunks
     want = stamps(good)
     a, b = refs[len(refs) // 4], refs[len(refs) // 2]
-    damaged = flip(data, a.offset + a.length // 2)  # a bad CRC
+    damaged = damage_chunk(data, a)  # a bad CRC
     damaged = damaged[: b.offset + 1] + struct.pack("<Q", 2**40) + damaged[b.offset + 9:]  # a bad length
     src = tmp_path / "killed.mcap"
     src.write_bytes(damaged)
@@ -190,7 +195,7 @@ def test_log_info_checks_chunk_crcs(tmp_path: Path) -> None:
     data = good.read_bytes()
     bad = refs[len(refs) // 2]
     flipped = tmp_path / "flipped.mcap"
-    flipped.write_bytes(flip(data, bad.offset + bad.length // 2))
+    flipped.write_bytes(damage_chunk(data, bad))
     r = dexlaunch("log", "info", str(flipped))
     assert r.returncode == 1, r.stderr
     assert f"flipped.mcap: damaged chunk at byte {bad.offset}" in r.stderr
@@ -237,7 +242,7 @@ def test_replay_of_damaged_input_stops_there_and_exits_1(tmp_path: Path) -> None
     data = good.read_bytes()
     bad = refs[len(refs) // 3]
     flipped = tmp_path / "flipped.mcap"
-    flipped.write_bytes(flip(data, bad.offset + bad.length // 2))
+    flipped.write_bytes(damage_chunk(data, bad))
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: bad.offset + bad.length // 2])
     outs = {}
@@ -276,7 +281,7 @@ def test_replay_compare_with_a_damaged_reference_warns_and_exits_1(tmp_path: Pat
     assert same.returncode == 0 and "outputs match" in same.stdout, same.stdout + same.stderr
     refs = chunk_refs(ref)
     bad = refs[len(refs) // 2]
-    ref.write_bytes(flip(ref.read_bytes(), bad.offset + bad.length // 2))
+    ref.write_bytes(damage_chunk(ref.read_bytes(), bad))
     dmg = dexlaunch("replay", ENTRY, str(log), "--compare", str(ref))
     assert dmg.returncode == 1, dmg.stdout + dmg.stderr
     assert f"ref.mcap: damaged chunk at byte {bad.offset}" in dmg.stderr
