@@ -35,16 +35,28 @@ def _source(args: argparse.Namespace) -> str:
         "$DEX_CONNECT" if os.environ.get("DEX_CONNECT") else "the default endpoint")
 
 
-def _check(eps: list[str], where: str, *, allow_any_port: bool) -> None:
-    """A malformed endpoint is the user's error (exit 2), said before Zenoh sees it."""
+def _problem(eps: list[str], where: str, *, allow_any_port: bool) -> str | None:
     from dexlaunch.manifest.model import check_endpoint
 
     for ep in eps:
         try:
             check_endpoint(ep, allow_any_port=allow_any_port)
         except ValueError as exc:
-            print(f"error: {where}: {exc}", file=sys.stderr)
-            raise SystemExit(2) from None
+            return f"{where}: {exc}"
+    return None
+
+
+def endpoint_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with the endpoints this command would dial (named by where they came
+    from: --connect, $DEX_CONNECT), for commands that check before doing anything else."""
+    return _problem(endpoints(args), _source(args), allow_any_port=False)
+
+
+def _check(eps: list[str], where: str, *, allow_any_port: bool) -> None:
+    """A malformed endpoint is the user's error (exit 2), said before Zenoh sees it."""
+    if why := _problem(eps, where, allow_any_port=allow_any_port):
+        print(f"error: {why}", file=sys.stderr)
+        raise SystemExit(2)
 
 
 def _open(cfg):  # (topics.bus.BusConfig) -> topics.bus.Bus

@@ -48,8 +48,7 @@ def run(args: argparse.Namespace) -> int:
     import math
     import sys
 
-    from dexlaunch.commands._connect import open_bus
-    from dexlaunch.commands.pub import check_endpoints
+    from dexlaunch.commands._connect import endpoint_problem, open_bus
     from topics import registry
 
     bad = None
@@ -59,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         bad = f"--timeout must be a finite number of seconds >= 0 (0 = wait for ever), " \
               f"not {args.timeout:g}"
     else:
-        bad = check_endpoints(args)
+        bad = endpoint_problem(args)
     if bad:
         print(f"error: {bad}", file=sys.stderr)
         return 2

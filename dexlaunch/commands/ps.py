@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from dexlaunch.commands._connect import add_connect
+from dexlaunch.commands._connect import add_connect, endpoint_problem
 from dexlaunch.commands._connect import endpoints as session_endpoints
 
 HELP = """\
@@ -31,15 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def endpoints(args: argparse.Namespace) -> list[str] | str:
     """The endpoints to dial, or an error text ('' once it is printed)."""
     if args.connect or not args.manifest:
-        eps = session_endpoints(args)
-        from dexlaunch.manifest.model import check_endpoint
-
-        for ep in eps:
-            try:
-                check_endpoint(ep, allow_any_port=False)
-            except ValueError as exc:
-                return str(exc)
-        return eps
+        return endpoint_problem(args) or session_endpoints(args)
     from dexlaunch.errors import report_manifest_error
     from dexlaunch.manifest import ManifestError, load_manifest
     from dexlaunch.supervisor.launcher import local_endpoint

@@ -106,19 +106,6 @@ def parse_fields(text: str) -> Any:
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def check_endpoints(args: argparse.Namespace) -> str | None:
-    """A malformed --connect endpoint (e.g. port 99999), said before anything else is done."""
-    from dexlaunch.commands._connect import endpoints
-    from dexlaunch.manifest.model import check_endpoint
-
-    for ep in endpoints(args):
-        try:
-            check_endpoint(ep, allow_any_port=False)
-        except ValueError as exc:
-            return f"--connect: {exc}"
-    return None
-
-
 def run(args: argparse.Namespace) -> int:
     import time
 
@@ -133,7 +120,9 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"--rate must be a finite number of Hz >= 0, not {args.rate:g}")
     if args.count == 0 and not args.rate:
         return _fail("--count 0 (until Ctrl-C) needs --rate")
-    bad_ep = check_endpoints(args)
+    from dexlaunch.commands._connect import endpoint_problem
+
+    bad_ep = endpoint_problem(args)
     if bad_ep:
         return _fail(bad_ep)
     if "*" in args.topic:
