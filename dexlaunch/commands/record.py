@@ -80,7 +80,8 @@ def run(args: argparse.Namespace) -> int:
 
     def of_session(r) -> int:
         """Messages recorded from the session (not this recorder's own status)."""
-        return sum(n for k, n in r.stats.topics.items() if k != own)
+        counts = dict(r.stats.topics)  # a copy: the writer thread adds topics meanwhile
+        return sum(n for k, n in counts.items() if k != own)
 
     async def live() -> None:
         t_end = None if args.duration is None else time.monotonic() + args.duration
