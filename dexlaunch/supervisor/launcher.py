@@ -174,7 +174,7 @@ class Launcher:
                 self.emit(None, f"the launcher was stalled for {gap:.1f} s; module watchdogs "
                           "start again from now")
                 for slot in self.slots.values():
-                    slot.resume_after_stall(gap)
+                    slot.resume_after_stall(gap, now)
             last = now
             for slot in self.slots.values():
                 slot.check_watchdog(now)

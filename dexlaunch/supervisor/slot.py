@@ -91,11 +91,13 @@ class Slot:
             self._fire(f"watchdog: no heartbeat for {now - self.last_beat:.1f} s "
                        f"(watchdog_s={self.spec.watchdog_s:g})")
 
-    def resume_after_stall(self, gap_s: float) -> None:
+    def resume_after_stall(self, gap_s: float, now: float) -> None:
         """The launcher itself did not run for `gap_s` (SIGSTOP, a swap storm): its modules'
-        heartbeats of that time were not looked at, so their watchdog windows start again."""
+        heartbeats of that time were not looked at (Zenoh drops what the stopped router did
+        not read), so their watchdog windows start again from `now`. Shifting the last beat
+        by the gap instead left a module as little as watchdog_s - 1 s to its next 1 Hz beat."""
         if self.last_beat is not None:
-            self.last_beat += gap_s
+            self.last_beat = now
         self.started += gap_s
 
     def _fire(self, why: str) -> None:
