@@ -80,30 +80,18 @@ def too_big(obj: Any, path: tuple[Any, ...] = ()) -> list[tuple[str, int]]:
 
 
 def parse_fields(text: str) -> Any:
-    """MESSAGE as YAML, refusing a key given twice (PyYAML keeps the last one silently)."""
+    """MESSAGE as YAML, refusing a key given twice (PyYAML keeps the last one silently) and
+    aliases that recurse or expand too far (yaml.MarkedYAMLError, with the line)."""
     import yaml
 
-    class Loader(yaml.SafeLoader):
-        pass
+    from topics.yamlcheck import yaml_problem
 
-    def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
-        seen: dict[Any, str] = {}
-        for knode, _v in node.value:
-            key = loader.construct_object(knode, deep=True)
-            try:
-                first = seen.get(key)
-            except TypeError:
-                continue  # an unhashable key: construct_mapping says so below
-            if first is not None:
-                raise yaml.MarkedYAMLError(
-                    problem=f"duplicate key {key!r} (first given at {first})",
-                    problem_mark=knode.start_mark)
-            mark = knode.start_mark
-            seen[key] = f"line {mark.line + 1} column {mark.column + 1}"
-        return loader.construct_mapping(node, deep=True)
-
-    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
-    return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
+    root = yaml.compose(text, Loader=yaml.SafeLoader)
+    if bad := yaml_problem(root):
+        raise yaml.MarkedYAMLError(
+            problem=bad.message,
+            problem_mark=yaml.Mark("MESSAGE", 0, bad.line - 1, bad.column - 1, None, None))
+    return yaml.safe_load(text)  # a small text: parsing it twice costs nothing to speak of
 
 
 def run(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-MAX_VALUES = 1_000_000  # values in one document, counting every expansion of an alias
+from topics.yamlcheck import duplicate_keys, over_expanded, recursive_alias
 
 
 @dataclass(frozen=True)
@@ -100,31 +100,19 @@ def load_located(path: Path) -> tuple[Any, list[Problem]]:
     def here(n: yaml.Node) -> Loc:
         return Loc(name, n.start_mark.line + 1)
 
-    # Aliases make the node graph a DAG, or a cycle (`a: &a [*a]`); a cycle would recurse
-    # forever and a DAG can expand exponentially ("billion laughs"), so both are bounded.
-    open_nodes: set[int] = set()
-    budget = [MAX_VALUES]
+    problems += [Problem(Loc(name, d.line), "", d.message) for d in duplicate_keys(node)]
+    # Aliases make the node graph a DAG, or a cycle (`a: &a [*a]`): a cycle would be built
+    # for ever and a DAG can expand exponentially ("billion laughs"), so neither is built.
+    if bad := recursive_alias(node) or over_expanded(node):
+        return None, [Problem(Loc(name, bad.line), "", bad.message), *problems]
 
     def build(n: yaml.Node) -> Any:
-        budget[0] -= 1
-        if budget[0] < 0:
-            if budget[0] == -1:
-                problems.append(Problem(here(n), "", f"more than {MAX_VALUES} values "
-                                        "(aliases expanding too far)"))
-            return None
-        if id(n) in open_nodes:
-            problems.append(Problem(here(n), "", "recursive alias: a value that contains "
-                                    "itself"))
-            return None
         if isinstance(n, (yaml.MappingNode, yaml.SequenceNode)):
-            open_nodes.add(id(n))
             try:
                 return build_collection(n)
             except RecursionError:
                 problems.append(Problem(here(n), "", "YAML nested too deeply"))
                 return None
-            finally:
-                open_nodes.discard(id(n))
         try:
             return loader.construct_object(n, deep=True)
         except yaml.YAMLError as exc:
@@ -147,9 +135,6 @@ def load_located(path: Path) -> tuple[Any, list[Problem]]:
                     problems.append(Problem(here(knode), "", "mapping keys must be text",
                                             key, True))
                     key = str(key)
-                if key in out:
-                    problems.append(Problem(here(knode), "", f"duplicate key {key!r}; "
-                                            f"first given at line {out.locs[key].line}"))
                 out[key] = build(vnode)
                 out.locs[key] = here(vnode)
             return out

@@ -7,6 +7,8 @@ from typing import Any
 
 import yaml
 
+from topics.yamlcheck import yaml_problem
+
 
 class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message names the file, line and value."""
@@ -29,30 +31,24 @@ def load_yaml_with_lines(path: Path) -> tuple[Any, dict[tuple[str, ...], int]]:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else 0
         raise ScenarioError(path, line, f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    if bad := yaml_problem(node):  # duplicate keys, aliases that recurse or expand too far
+        raise ScenarioError(path, bad.line, f"{bad.dotted}: {bad.message}" if bad.path else bad.message)
     lines: dict[tuple[str, ...], int] = {}
     if node is not None:
-        _walk(node, (), lines, path)
+        _walk(node, (), lines)
     return data, lines
 
 
-def _walk(node: yaml.Node, prefix: tuple[str, ...], out: dict[tuple[str, ...], int], file: Path) -> None:
+def _walk(node: yaml.Node, prefix: tuple[str, ...], out: dict[tuple[str, ...], int]) -> None:
     out[prefix] = node.start_mark.line + 1
     if isinstance(node, yaml.MappingNode):
-        first: dict[str, int] = {}
         for key, value in node.value:
             path = (*prefix, str(key.value))
-            line = key.start_mark.line + 1
-            # PyYAML keeps the last of two equal keys; a second `speed:` is almost always an
-            # edit that forgot the first, so it is an error (as in dexlaunch/manifest/yamlloc.py).
-            if path[-1] in first:
-                where = ".".join(path)
-                raise ScenarioError(file, line, f"{where}: duplicate key; first given at line {first[path[-1]]}")
-            first[path[-1]] = line
-            _walk(value, path, out, file)
-            out[path] = line
+            _walk(value, path, out)
+            out[path] = key.start_mark.line + 1
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _walk(item, (*prefix, str(i)), out, file)
+            _walk(item, (*prefix, str(i)), out)
 
 
 def line_of(lines: dict[tuple[str, ...], int], loc: tuple[Any, ...]) -> int:

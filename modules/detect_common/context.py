@@ -12,6 +12,7 @@ from pydantic import ValidationError
 
 from modules.lanegeom import Fit, from_line_fit
 from topics.messages.lines import LineFit, RoadContext
+from topics.yamlcheck import yaml_problem
 
 
 def predicted_fits(ctx: RoadContext | None) -> list[Fit]:
@@ -46,6 +47,8 @@ def load_context(path: str | Path) -> RoadContext:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark else "?"
         raise ContextFileError(f"{path}:{line}: not valid YAML: {getattr(exc, 'problem', None) or exc}") from None
+    if bad := yaml_problem(root):  # duplicate keys, aliases that recurse or expand too far
+        raise ContextFileError(f"{path}:{bad.line}: {bad.message}")
     lines: dict[tuple[object, ...], int] = {}
     doc = {} if root is None else _build(root, (), lines, path)
     if not isinstance(doc, dict):
@@ -76,9 +79,6 @@ def _build(node: yaml.Node, at: tuple[object, ...], lines: dict[tuple[object, ..
             key = _scalar(knode, path)
             if not isinstance(key, str):
                 raise ContextFileError(f"{path}:{knode.start_mark.line + 1}: field names must be text, got {key!r}")
-            if key in out:
-                raise ContextFileError(f"{path}:{knode.start_mark.line + 1}: duplicate key {key!r}; "
-                                       f"first given at line {lines[(*at, key)]}")
             out[key] = _build(vnode, (*at, key), lines, path)
             lines[(*at, key)] = knode.start_mark.line + 1  # the key's line, where a block value starts below
         return out

@@ -24,6 +24,7 @@ import yaml
 from modules.lanegeom.camera import CameraCalibration
 from modules.lanegeom.lidar import LidarCalibration
 from modules.lanegeom.rotation import Mount
+from topics.yamlcheck import yaml_problem
 
 C = TypeVar("C", CameraCalibration, LidarCalibration)
 
@@ -100,7 +101,8 @@ def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | 
         raise CalibrationError(f"{name}:{line}: not valid YAML: {getattr(exc, 'problem', exc)}") from exc
     if not isinstance(root, yaml.MappingNode):
         raise CalibrationError(f"{name}:1: expected a mapping of calibration fields")
-    _refuse_duplicate_keys(root, name)
+    if bad := yaml_problem(root):  # duplicate keys, aliases that recurse or expand too far
+        raise CalibrationError(f"{name}:{bad.line}: {bad.message}")
     fields = {k.value: v for k, v in root.value}
     reader = _Reader(name, fields, root)
     cal_id = reader.string("calibration_id")
@@ -126,24 +128,6 @@ def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | 
         camera_matrix=k, distortion=dist, mount=reader.mount(required=False),
         residuals=residuals, notes=notes,
     )
-
-
-def _refuse_duplicate_keys(node: yaml.Node, name: str) -> None:
-    """PyYAML keeps the last of two equal keys silently; a calibration file must not (the same
-    rule and wording as `dexlaunch check`'s manifests)."""
-    if isinstance(node, yaml.MappingNode):
-        first: dict[str, int] = {}
-        for knode, vnode in node.value:
-            line = knode.start_mark.line + 1
-            if isinstance(knode, yaml.ScalarNode):
-                if knode.value in first:
-                    raise CalibrationError(f"{name}:{line}: duplicate key {knode.value!r}; "
-                                           f"first given at line {first[knode.value]}")
-                first[knode.value] = line
-            _refuse_duplicate_keys(vnode, name)
-    elif isinstance(node, yaml.SequenceNode):
-        for item in node.value:
-            _refuse_duplicate_keys(item, name)
 
 
 class _Reader:

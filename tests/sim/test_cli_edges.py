@@ -114,7 +114,7 @@ def test_duplicate_scenario_key_names_both_lines(tmp_path: Path) -> None:
         load_scenario(p)
     assert exc.value.line == 5 and "speed" in str(exc.value) and "line 3" in str(exc.value)
     p.write_text(f"name: dup\nrndf: {RNDF}\nroute: {{lanes: ['1.1']}}\ngps:\n  walk: 0.1\n  walk: 0.2\n")
-    with pytest.raises(ScenarioError, match=r"dup.yaml:6: gps.walk: duplicate key; first given at line 5"):
+    with pytest.raises(ScenarioError, match=r"dup.yaml:6: gps.walk: duplicate key .walk.; first given at line 5"):
         load_scenario(p)
     _refused(_sim("run", p, "-o", tmp_path / "r.json"), f"{p}:6: gps.walk")
 
