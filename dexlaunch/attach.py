@@ -25,6 +25,7 @@ from dexlaunch.supervisor.launcher import attach_key
 from topics.bus import Bus, BusConfig
 from topics.messages import LaunchCommand, LaunchControl
 from topics.runtime import alive_key
+from topics.yamlcheck import yaml_problem
 
 
 class AttachError(RuntimeError):
@@ -39,9 +40,12 @@ def parse_overrides(items: list[str]) -> dict[str, object]:
         if not sep or not k:
             raise AttachError(f"--param {item!r}: expected KEY=VALUE")
         try:
+            bad = yaml_problem(yaml.compose(v, Loader=yaml.SafeLoader)) if v else None
             out[k] = yaml.safe_load(v) if v else ""
         except yaml.YAMLError as exc:
             raise AttachError(f"--param {item!r}: value is not YAML: {exc}") from None
+        if bad:  # a duplicate key, an alias that recurses or expands too far
+            raise AttachError(f"--param {item!r}: {bad.message}")
     return out
 
 

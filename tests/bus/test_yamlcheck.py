@@ -105,3 +105,13 @@ def test_every_yaml_reader_refuses_with_the_line(reader: str, text: str, line: i
     said = str(exc.value)
     assert words in said, said
     assert re.search(rf"(:{line}:|line {line}\b)", said), said
+
+
+def test_attach_param_values_are_checked_as_well() -> None:
+    from dexlaunch.attach import AttachError, parse_overrides
+
+    assert parse_overrides(["rate_hz=5", "gains=[1, 2]"]) == {"rate_hz": 5, "gains": [1, 2]}
+    for item, words in [("x={a: 1, a: 2}", "duplicate key 'a'"),
+                        ("x=&a [*a]", "recursive alias")]:
+        with pytest.raises(AttachError, match=re.escape(f"--param {item!r}: {words}")):
+            parse_overrides([item])
