@@ -172,7 +172,7 @@ class Launcher:
                 # The launcher itself did not run (SIGSTOP, swap): what the modules sent
                 # meanwhile was not looked at, so blaming them would kill healthy modules.
                 self.emit(None, f"the launcher was stalled for {gap:.1f} s; module watchdogs "
-                          "start again from now")
+                          "start again with each module's next heartbeat")
                 for slot in self.slots.values():
                     slot.resume_after_stall(gap, now)
             last = now

@@ -53,6 +53,7 @@ class Slot:
         self.stopping = False
         self.wake = asyncio.Event()
         self._watchdog_fired = ""
+        self._rejoining = False  # not heard from since the launcher's stall
         self._stopping_proc: asyncio.subprocess.Process | ForkedProcess | None = None
 
     # ---- called by the launcher --------------------------------------------------------------
@@ -67,6 +68,7 @@ class Slot:
             return  # its last words (Module.run's finally), not a heartbeat: it may never have run
         self.beat = st.heartbeat
         self.last_beat = time.monotonic()
+        self._rejoining = False
         self.status = st
         if self.state == "starting":
             self.state = "running"
@@ -86,19 +88,25 @@ class Slot:
             return
         if self.last_beat is None:
             if now - self.started > self.spec.startup_s:
-                self._fire(f"no heartbeat within startup_s={self.spec.startup_s:g} s")
+                after = " of the launcher's stall" if self._rejoining else ""
+                self._fire(f"no heartbeat within startup_s={self.spec.startup_s:g} s{after}")
         elif self.spec.watchdog_s and now - self.last_beat > self.spec.watchdog_s:
             self._fire(f"watchdog: no heartbeat for {now - self.last_beat:.1f} s "
                        f"(watchdog_s={self.spec.watchdog_s:g})")
 
     def resume_after_stall(self, gap_s: float, now: float) -> None:
-        """The launcher itself did not run for `gap_s` (SIGSTOP, a swap storm): its modules'
-        heartbeats of that time were not looked at (Zenoh drops what the stopped router did
-        not read), so their watchdog windows start again from `now`. Shifting the last beat
-        by the gap instead left a module as little as watchdog_s - 1 s to its next 1 Hz beat."""
+        """The launcher itself did not run for `gap_s` (SIGSTOP, a swap storm). Its router's
+        links to the modules expired meanwhile (1 s lease: topics/bus/config.py), so each
+        module must connect again, as at its start, and the heartbeats of that time are lost:
+        the watchdog waits up to `startup_s` for the next one, then watches as usual. Counting
+        `watchdog_s` from the resume instead killed healthy modules whose first beat after
+        the reconnect came 1.5 s later (measured: 0.5 or 1.5 s)."""
         if self.last_beat is not None:
-            self.last_beat = now
-        self.started += gap_s
+            self.last_beat = None
+            self.started = now
+            self._rejoining = True
+        else:
+            self.started += gap_s
 
     def _fire(self, why: str) -> None:
         self._watchdog_fired = why
@@ -181,6 +189,7 @@ class Slot:
         self.last_beat = None
         self.beat = -1
         self._watchdog_fired = ""
+        self._rejoining = False
         self.started = time.monotonic()
         mark(f"launcher: spawn {self.spec.name}")
         self.proc = await spawn(self.spec, self.bus, self.tracker.total, self.zygote)
