@@ -1,4 +1,4 @@
-"""Checks shared by the commands: option values, output paths and image writing.
+"""Checks shared by the commands: output paths and image writing.
 
 A command checks its outputs before the work starts (a run of minutes must not end in
 "cannot write"), and writes images through `write_image`, which fails clearly where
@@ -8,44 +8,14 @@ A command checks its outputs before the work starts (a run of minutes must not e
 
 from __future__ import annotations
 
-import argparse
-import math
 import os
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 
 class OutputError(ValueError):
     """An output that cannot be written; the message names the option and the path."""
-
-
-def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
-           integer: bool = False, unit: str = "") -> Callable[[str], float]:
-    """An argparse `type`: a finite number in [lo, hi] (lo excluded with `lo_open`).
-
-    argparse reports a failure as `argument --z: ...` with exit code 2.
-    """
-    unit_s = f" {unit}" if unit else ""
-
-    def parse(text: str) -> Any:
-        try:
-            value: float = int(text) if integer else float(text)
-        except ValueError:
-            kind = "a whole number" if integer else "a number"
-            raise argparse.ArgumentTypeError(f"must be {kind}, got {text!r}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-        if lo is not None and (value <= lo if lo_open else value < lo):
-            raise argparse.ArgumentTypeError(
-                f"must be {'>' if lo_open else '>='} {lo:g}{unit_s}, got {text!r}")
-        if hi is not None and value > hi:
-            raise argparse.ArgumentTypeError(f"must be <= {hi:g}{unit_s}, got {text!r}")
-        return value
-
-    parse.__name__ = "number"  # argparse names the type in some messages
-    return parse
 
 
 def check_suffix(path: Path, option: str, suffixes: tuple[str, ...]) -> None:

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from dexlaunch.commands._outputs import number
+from dexlaunch.commands._args import number
 
 CAMERA_HELP = """\
 Make a camera calibration YAML (thesis Appendix B) and print its residuals as JSON.

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
+
+from dexlaunch.commands._args import count, number
 
 SPEC_HELP = """\
 Camera specs (as in a manifest):
@@ -44,9 +45,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                           formatter_class=argparse.RawDescriptionHelpFormatter)
     grab.add_argument("spec", help="camera spec, e.g. v4l2:/dev/video0?width=640&height=480")
     grab.add_argument("-o", "--output", required=True, metavar="FILE", help="image to write, e.g. frame.png")
-    grab.add_argument("--skip", type=int, default=0, metavar="N",
+    grab.add_argument("--skip", type=count, default=0, metavar="N",
                       help="frames to drop first, so auto exposure can settle (default 0)")
-    grab.add_argument("--timeout", type=float, default=5.0, metavar="S",
+    grab.add_argument("--timeout", type=number(0.0, lo_open=True, unit="s"), default=5.0, metavar="S",
                       help="seconds to wait for each frame (default 5); a recording whose next "
                            "frame is due later fails after S s (exit 1)")
     grab.set_defaults(func=_grab)
@@ -108,13 +109,6 @@ def _grab(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if not out.suffix:
         print(f"error: -o {out}: give the image a suffix such as .png", file=sys.stderr)
-        return 2
-    if args.skip < 0:
-        print(f"error: --skip must be >= 0, not {args.skip}", file=sys.stderr)
-        return 2
-    if not (math.isfinite(args.timeout) and args.timeout > 0):
-        print(f"error: --timeout must be a finite number of seconds > 0, not {args.timeout:g}",
-              file=sys.stderr)
         return 2
     from hal.camera.files.timestamps import TimestampFileError
 

@@ -10,6 +10,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from dexlaunch.commands._args import count
+
 HELP = """\
 Run one road detection module of thesis sections 6 and 7 on recorded data and print what it
 finds: one line per frame, or with --json one JSON object per frame holding the fits in the
@@ -49,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "or the LIDAR id for lidar_road (default: road)")
     p.add_argument("--json", action="store_true", help="print one JSON object per frame")
     p.add_argument("--overlay", type=Path, metavar="OUTDIR", help="write overlay pictures to OUTDIR")
-    p.add_argument("--limit", type=int, default=0, help="stop after this many frames (0 = all; not negative)")
+    p.add_argument("--limit", type=count, default=0, help="stop after this many frames (0 = all; not negative)")
     p.set_defaults(func=run)
 
 
@@ -67,8 +69,6 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"{args.input}: no such file or folder")
     if args.calibration is None:
         return _fail("--calibration CAL is required (a lanegeom calibration YAML)")
-    if args.limit < 0:
-        return _fail(f"--limit: must be 0 (all frames) or more, got {args.limit}")
     try:
         params = json.loads(args.params)
     except json.JSONDecodeError as exc:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import count, non_negative
 from dexlaunch.commands._connect import add_connect
 
 
@@ -17,8 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("topic", help="key expression, e.g. dex/vehicle/state")
     add_connect(p)
     p.add_argument("--json", action="store_true", help="one JSON object per line")
-    p.add_argument("--count", type=int, default=0, help="stop after N messages (0 = no limit)")
-    p.add_argument("--timeout", type=float, default=0.0,
+    p.add_argument("--count", type=count, default=0, help="stop after N messages (0 = no limit)")
+    p.add_argument("--timeout", type=non_negative, default=0.0,
                    help="give up after S seconds without a message; exit 1 (0 = wait for ever)")
     p.set_defaults(func=run)
 
@@ -45,20 +46,12 @@ def summarise(value):
 def run(args: argparse.Namespace) -> int:
     import asyncio
     import json
-    import math
     import sys
 
     from dexlaunch.commands._connect import endpoint_problem, open_bus
     from topics import registry
 
-    bad = None
-    if args.count < 0:
-        bad = f"--count must be >= 0 (0 = no limit), not {args.count}"
-    elif not math.isfinite(args.timeout) or args.timeout < 0:
-        bad = f"--timeout must be a finite number of seconds >= 0 (0 = wait for ever), " \
-              f"not {args.timeout:g}"
-    else:
-        bad = endpoint_problem(args)
+    bad = endpoint_problem(args)
     if bad:
         print(f"error: {bad}", file=sys.stderr)
         return 2

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from dexlaunch.commands._args import number
+
 HELP = """\
 Score a simulated run from its ground truth (thesis 10.4, Figure 28): the lateral error of the
 driven path (dex/truth/pose) against the true lane centre of the scenario's route, in lane
@@ -35,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", type=Path, required=True, help="the scenario YAML the run used")
     p.add_argument("--plot", type=Path, help="PNG to write (default LOG.eval.png)")
     p.add_argument("--json", type=Path, dest="json_out", help="JSON to write (default LOG.eval.json)")
-    p.add_argument("--vehicle-width", type=float, default=2.0, help="m (default 2.0, DEXTER)")
+    p.add_argument("--vehicle-width", type=number(0.0, lo_open=True, unit="m"), default=2.0, help="m (default 2.0, DEXTER)")
     p.set_defaults(func=run)
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import non_negative
 from dexlaunch.commands._connect import add_bus_args
-from logs.cliutil import non_negative
 
 DESCRIPTION = """\
 Batches, as DEXTER's centralized logging had them: `start` and `stop` drive every recorder on
@@ -150,7 +150,7 @@ def merge(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 
-    from logs.cliutil import fail, warn
+    from dexlaunch.commands._args import fail, warn
     from logs.merge import MergeRefused, merge_batch
 
     d = Path(args.batch_dir)
@@ -173,7 +173,7 @@ def merge(args: argparse.Namespace) -> int:
 
 
 def info(args: argparse.Namespace) -> int:
-    from logs.cliutil import fail, warn
+    from dexlaunch.commands._args import fail, warn
     from logs.info import format_info, log_info
     from logs.reader import LogOpenError
 
@@ -196,7 +196,7 @@ def info(args: argparse.Namespace) -> int:
 def recover(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from logs.cliutil import fail
+    from dexlaunch.commands._args import fail
     from logs.reader import LogOpenError
     from logs.recover import recover
 

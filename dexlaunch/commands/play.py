@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import non_negative, parse_seconds, positive
 from dexlaunch.commands._connect import add_bus_args
-from logs.cliutil import non_negative, parse_seconds, positive
 
 DESCRIPTION = """\
 Republish one or more logs (e.g. the files of one batch) with their original relative timing,
@@ -61,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
     import threading
     import time
 
+    from dexlaunch.commands._args import fail, warn
     from dexlaunch.commands._connect import bus_from_args
-    from logs.cliutil import fail, warn
     from logs.player import Player, PlayOptions
     from logs.reader import LogOpenError, LogReader
     from logs.select import TopicFilter, unlogged_topics

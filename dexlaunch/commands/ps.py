@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import positive
 from dexlaunch.commands._connect import add_connect, endpoint_problem
 from dexlaunch.commands._connect import endpoints as session_endpoints
 
@@ -23,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("manifest", nargs="?", help="dial the launchers of this manifest")
     add_connect(p)
     p.add_argument("--json", action="store_true", help="one JSON object, for scripts")
-    p.add_argument("--wait", type=float, default=1.3, metavar="S",
+    p.add_argument("--wait", type=positive, default=1.3, metavar="S",
                    help="how long to listen for statuses (default 1.3 s; they come at 1 Hz)")
     p.set_defaults(func=run)
 

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from typing import Any
 
+from dexlaunch.commands._args import count, fail, non_negative
 from dexlaunch.commands._connect import add_connect
 
 #: How long to wait for the session to learn of a subscriber before the first message.
@@ -26,16 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("topic", help="concrete key, e.g. dex/vehicle/state")
     p.add_argument("message", help="the message fields as YAML or JSON")
     add_connect(p)
-    p.add_argument("--rate", type=float, default=0.0,
+    p.add_argument("--rate", type=non_negative, default=0.0,
                    help="publish at HZ (default: the --count messages back to back)")
-    p.add_argument("--count", type=int, default=1,
+    p.add_argument("--count", type=count, default=1,
                    help="messages to send (default 1; 0 = until Ctrl-C when --rate is given)")
     p.set_defaults(func=run)
-
-
-def _fail(msg: str) -> int:
-    print(f"error: {msg}", file=sys.stderr)
-    return 2
 
 
 def unknown_fields(obj: Any, data: Any, path: tuple[Any, ...] = ()) -> list[tuple[str, type]]:
@@ -102,33 +97,29 @@ def run(args: argparse.Namespace) -> int:
 
     from topics import registry
 
-    if args.count < 0:
-        return _fail(f"--count must be >= 0 (0 = until Ctrl-C with --rate), not {args.count}")
-    if not math.isfinite(args.rate) or args.rate < 0:
-        return _fail(f"--rate must be a finite number of Hz >= 0, not {args.rate:g}")
     if args.count == 0 and not args.rate:
-        return _fail("--count 0 (until Ctrl-C) needs --rate")
+        return fail("--count 0 (until Ctrl-C) needs --rate")
     from dexlaunch.commands._connect import endpoint_problem
 
     bad_ep = endpoint_problem(args)
     if bad_ep:
-        return _fail(bad_ep)
+        return fail(bad_ep)
     if "*" in args.topic:
-        return _fail(f"publish to a concrete key, not the pattern {args.topic!r}")
+        return fail(f"publish to a concrete key, not the pattern {args.topic!r}")
     try:
         spec = registry.lookup(args.topic)
     except registry.UnknownTopic as exc:
-        return _fail(str(exc))
+        return fail(str(exc))
     try:
         fields = parse_fields(args.message)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         where = f" line {mark.line + 1} column {mark.column + 1}" if mark else ""
-        return _fail(f"MESSAGE{where}: {exc.problem or exc}")
+        return fail(f"MESSAGE{where}: {exc.problem or exc}")
     except (yaml.YAMLError, RecursionError) as exc:
-        return _fail(f"MESSAGE is not YAML/JSON: {exc}")
+        return fail(f"MESSAGE is not YAML/JSON: {exc}")
     if not isinstance(fields, dict):
-        return _fail(f"MESSAGE must be a mapping of fields, not {type(fields).__name__}")
+        return fail(f"MESSAGE must be a mapping of fields, not {type(fields).__name__}")
     fields.setdefault("source", "dexlaunch-pub")
     stamped = "stamp" not in fields
     try:
@@ -140,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
                   f"(got {err.get('input')!r})", file=sys.stderr)
         return 2
     except RecursionError:
-        return _fail("MESSAGE holds a value that contains itself (a recursive alias)")
+        return fail("MESSAGE holds a value that contains itself (a recursive alias)")
     extra = unknown_fields(msg, fields)
     for name, model in extra:
         print(f"error: {spec.model.__name__} field {name}: unknown field (the fields of "

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import non_negative, positive
 from dexlaunch.commands._connect import add_bus_args
-from logs.cliutil import non_negative, positive
 
 DESCRIPTION = """\
 Record every topic of the session (or a selection) into one MCAP file, chunked, compressed and
@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
     import sys
     import time
 
+    from dexlaunch.commands._args import fail
     from dexlaunch.commands._connect import bus_from_args
-    from logs.cliutil import fail
     from logs.recorder import Recorder, RecorderParams, default_batch
 
     if args.output and os.path.lexists(args.output):

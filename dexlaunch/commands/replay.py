@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import count, non_negative
+
 DESCRIPTION = """\
 Run one module against a log with no bus and no wall-clock sleeps, as fast as it can: its
 inputs and handlers are fed from the log, its periodic steps fire on log time, and its outputs
@@ -35,11 +37,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--manifest", metavar="YAML", help="find MODULE by name in this manifest")
     p.add_argument("--params", default=None, metavar="JSON", help="parameters (JSON object)")
     p.add_argument("--name", default="", help="module name (default: the manifest's or class)")
-    p.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance (default 1e-9)")
-    p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance (default 1e-9)")
+    p.add_argument("--atol", type=non_negative, default=1e-9, help="absolute tolerance (default 1e-9)")
+    p.add_argument("--rtol", type=non_negative, default=1e-9, help="relative tolerance (default 1e-9)")
     p.add_argument("--ignore", action="append", default=[], metavar="FIELD",
                    help="field name to leave out of the comparison, e.g. stamp (repeatable)")
-    p.add_argument("--max-diffs", type=int, default=20, help="differences to print (default 20)")
+    p.add_argument("--max-diffs", type=count, default=20, help="differences to print (default 20)")
     p.set_defaults(func=run)
 
 
@@ -82,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
 
     from pydantic import ValidationError
 
-    from logs.cliutil import fail, warn
+    from dexlaunch.commands._args import fail, warn
     from logs.compare import compare
     from logs.reader import LogOpenError, LogReader, same_file
     from logs.replay import Replay, replay_metadata, write_outputs

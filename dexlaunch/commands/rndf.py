@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from dexlaunch.commands._outputs import number
+from dexlaunch.commands._args import number
 
 MIN_WIDTH, MAX_WIDTH = 200, 20000  # px; the picture is up to twice as tall: 20000 is 2.4 GB of BGR
 

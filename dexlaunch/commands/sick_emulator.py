@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from dexlaunch.commands._args import count, non_negative, number
+
 HELP = """\
 Emulate a SICK LMS291-S14 road LIDAR on a pseudo-terminal (thesis 4.3).
 
@@ -32,15 +34,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scene", default="road", metavar="road|FILE.npz",
                    help="'road' (flat road, curbs, two painted lines) or an .npz file with "
                         "arrays ranges (N,181) in metres and reflectivity (N,181)")
-    p.add_argument("--height", type=float, default=1.9, metavar="M",
+    p.add_argument("--height", type=number(unit="m"), default=1.9, metavar="M",
                    help="road scene: scanner height above the road (default 1.9 m)")
-    p.add_argument("--pitch", type=float, default=15.2, metavar="DEG",
+    p.add_argument("--pitch", type=number(unit="deg"), default=15.2, metavar="DEG",
                    help="road scene: downward pitch (default 15.2 deg, road met ~7 m ahead)")
     p.add_argument("--faults", default="", metavar="SPEC",
                    help="faults, e.g. crc=0.01,truncate=0.01,garbage=0.05,drop=0.01 "
                         "(probabilities per scan) and request_crc=0.1 (requests NAKed)")
-    p.add_argument("--seed", type=int, default=0, help="random seed for faults and noise")
-    p.add_argument("--mode-change-s", type=float, default=0.03, metavar="S",
+    p.add_argument("--seed", type=count, default=0, help="random seed for faults and noise")
+    p.add_argument("--mode-change-s", type=non_negative, default=0.03, metavar="S",
                    help="time the device takes to switch modes (listing: up to 3 s)")
     p.set_defaults(func=run)
 
@@ -65,20 +67,6 @@ def link_problem(link: str) -> str | None:
     return None
 
 
-def numbers_problem(args: argparse.Namespace) -> str | None:
-    import math
-
-    for opt, value in (("--mode-change-s", args.mode_change_s), ("--height", args.height),
-                       ("--pitch", args.pitch)):
-        if not math.isfinite(value):
-            return f"{opt} {value}: not a finite number"
-    if args.mode_change_s < 0:
-        return f"--mode-change-s {args.mode_change_s} is negative"
-    if args.seed < 0:
-        return f"--seed {args.seed} is negative"
-    return None
-
-
 def run(args: argparse.Namespace) -> int:
     import signal
     import threading
@@ -91,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     from hal.sick.emulator.runner import Emulator
     from hal.sick.emulator.scene import RecordedScans, RoadScene, ScanSource
 
-    bad = link_problem(args.link) or numbers_problem(args)
+    bad = link_problem(args.link)
     if bad:
         print(f"sick-emulator: {bad}", file=sys.stderr)
         return 2

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from dexlaunch.commands._outputs import number
+from dexlaunch.commands._args import fail, number
 
 MAX_DURATION_S = 3600.0  # s; lockstep drives 80 s in about 1 s, so an hour is under a minute
 
@@ -60,18 +59,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
-def _fail(message: str, code: int = 2) -> int:
-    print(f"error: {message}", file=sys.stderr)
-    return code
-
-
 def _outputs_ok(check) -> int | None:  # None if the outputs can be written, else the exit code
     from dexlaunch.commands._outputs import OutputError
 
     try:
         check()
     except OutputError as exc:
-        return _fail(str(exc))
+        return fail(str(exc))
     return None
 
 
@@ -82,17 +76,17 @@ def _load(path: Path, build_world: bool = True):  # -> World (or Scenario), or a
     from modules.roadnet import RouteFileError
 
     if not path.is_file():
-        return _fail(f"{path}: cannot read: {'is a folder' if path.is_dir() else 'no such file'}")
+        return fail(f"{path}: cannot read: {'is a folder' if path.is_dir() else 'no such file'}")
     try:
         scenario = load_scenario(path)
         return World(scenario) if build_world else scenario
     except ScenarioError as exc:
         # Line 0 means "the whole file" (it could not be read): no line to show.
-        return _fail(f"{exc.path}: {exc.reason}" if exc.line == 0 else str(exc))
+        return fail(f"{exc.path}: {exc.reason}" if exc.line == 0 else str(exc))
     except RouteFileError as exc:
-        return _fail(str(exc))
+        return fail(str(exc))
     except (ValueError, KeyError) as exc:
-        return _fail(f"{path}: {exc}")
+        return fail(f"{path}: {exc}")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -127,7 +121,7 @@ def _run(args: argparse.Namespace) -> int:
     try:  # scored before anything is written: a run that cannot be scored leaves no file
         score = score_poses(world, result.poses)
     except ValueError as exc:
-        return _fail(f"{args.scenario}: the run cannot be scored: {exc}", 1)
+        return fail(f"{args.scenario}: the run cannot be scored: {exc}", 1)
     if args.output.suffix.lower() == ".json":
         write_json(args.output, result.poses)
     else:
@@ -136,7 +130,7 @@ def _run(args: argparse.Namespace) -> int:
         try:
             write_image(args.plot, plot_score(score, f"{world.scenario.name} follow {args.follow}"), "--plot")
         except OutputError as exc:
-            return _fail(str(exc))
+            return fail(str(exc))
     print(json.dumps({"run": str(args.output), "follow": args.follow, **score.summary()}))
     return 0
 
@@ -153,15 +147,15 @@ def _preview(args: argparse.Namespace) -> int:
 
     length = world.route.curve.length
     if not 0.0 <= args.at <= length:
-        return _fail(f"--at {args.at:g}: outside the route of {args.scenario}; give 0 to {length:.1f} m")
+        return fail(f"--at {args.at:g}: outside the route of {args.scenario}; give 0 to {length:.1f} m")
     try:
         img = render_preview(world, args.at, args.camera)
     except KeyError as exc:
-        return _fail(str(exc.args[0]))
+        return fail(str(exc.args[0]))
     try:
         write_image(args.output, img, "-o")
     except OutputError as exc:
-        return _fail(str(exc))
+        return fail(str(exc))
     print(str(args.output))
     return 0
 
@@ -189,7 +183,7 @@ def _ground(args: argparse.Namespace) -> int:
         try:
             write_image(args.output, cv2.resize(g.bgr, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA), "-o")
         except OutputError as exc:
-            return _fail(str(exc))
+            return fail(str(exc))
     return 0
 
 

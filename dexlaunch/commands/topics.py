@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from dexlaunch.commands._args import positive
 from dexlaunch.commands._connect import add_connect
 
 
@@ -15,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "With --registry, prints the topic table itself without joining a session.",
     )
     add_connect(p)
-    p.add_argument("--duration", type=float, default=2.0, help="seconds to listen (default 2)")
+    p.add_argument("--duration", type=positive, default=2.0, help="seconds to listen (default 2)")
     p.add_argument("--registry", action="store_true", help="print the registry table and exit")
     p.add_argument("--json", action="store_true", help="one JSON object instead of a table")
     p.set_defaults(func=run)

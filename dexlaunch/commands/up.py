@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
-from logs.cliutil import positive
+from dexlaunch.commands._args import positive
 
 if TYPE_CHECKING:
     from pathlib import Path

@@ -96,7 +96,7 @@ def test_truncated_jpeg_is_refused_like_a_truncated_png(tmp_path: Path) -> None:
 
 def test_negative_limit_is_refused() -> None:
     refused(detect("rake_edge", FRAME, "--calibration", LANEGEOM_YAML, "--limit", "-1"),
-            "--limit: must be 0 (all frames) or more, got -1")
+            "argument --limit: '-1' must be >= 0")
 
 
 # calibration ---------------------------------------------------------------------------------
