@@ -34,9 +34,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scene", default="road", metavar="road|FILE.npz",
                    help="'road' (flat road, curbs, two painted lines) or an .npz file with "
                         "arrays ranges (N,181) in metres and reflectivity (N,181)")
-    p.add_argument("--height", type=number(unit="m"), default=1.9, metavar="M",
+    p.add_argument("--height", type=number(0.0, lo_open=True, unit="m"), default=1.9, metavar="M",
                    help="road scene: scanner height above the road (default 1.9 m)")
-    p.add_argument("--pitch", type=number(unit="deg"), default=15.2, metavar="DEG",
+    p.add_argument("--pitch", type=number(0.0, 90.0, lo_open=True, unit="deg"), default=15.2, metavar="DEG",
                    help="road scene: downward pitch (default 15.2 deg, road met ~7 m ahead)")
     p.add_argument("--faults", default="", metavar="SPEC",
                    help="faults, e.g. crc=0.01,truncate=0.01,garbage=0.05,drop=0.01 "
@@ -48,8 +48,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def link_problem(link: str) -> str | None:
-    """What is wrong with --link before a pty is made (a regular file there is refused later,
-    by PtyLink, which must not replace it)."""
+    """What is wrong with --link before a pty is made (PtyLink refuses a regular file there
+    too: it must never replace one)."""
     from pathlib import Path
 
     if not link.strip():
@@ -59,6 +59,8 @@ def link_problem(link: str) -> str | None:
         return f"--link {link!r}: give a file path for the symlink, not a folder"
     if path.is_dir() and not path.is_symlink():
         return f"--link {link!r}: is a folder; give a path for the symlink inside it"
+    if path.exists() and not path.is_symlink():
+        return f"--link {link!r}: a file that is not a symlink is there; it is not replaced"
     folder = path.parent
     if not folder.exists():
         return f"--link {link!r}: the folder {str(folder)!r} does not exist"

@@ -95,9 +95,11 @@ def encode_ranges(metres: np.ndarray, coding: RangeCoding,
     """Metres (NaN = no echo) -> range words; beyond the range gives 'value > maximum'."""
     mask = coding.mask
     m = np.asarray(metres, dtype=np.float64)
-    counts = np.rint(np.nan_to_num(m, nan=0.0) / coding.metres_per_count)
+    # +inf (a beam that meets nothing) is beyond the range; nan_to_num would make it the
+    # largest float, whose division overflowed with a RuntimeWarning.
+    counts = np.rint(np.where(np.isfinite(m), m, 0.0) / coding.metres_per_count)
     words = np.clip(counts, 0, mask - 8).astype(np.uint16)
-    words[counts > mask - 8] = mask - _OFFSET_OF[RangeFlag.MEASURED_VALUE_OVERFLOW]
+    words[(counts > mask - 8) | (m == np.inf)] = mask - _OFFSET_OF[RangeFlag.MEASURED_VALUE_OVERFLOW]
     words[np.isnan(m)] = mask - _OFFSET_OF[RangeFlag.NOT_MEASURABLE]
     if flags is not None:
         for flag, off in _OFFSET_OF.items():

@@ -40,7 +40,7 @@ def test_bad_input_exits_2_naming_the_value(tmp_path: Path,
     assert str(bad) in err and "(N, 181)" in err
     regular = tmp_path / "file"
     regular.write_text("keep me")
-    assert main(["sick-emulator", "--link", str(regular)]) == 1
+    assert main(["sick-emulator", "--link", str(regular)]) == 2  # bad input: before, 1
     assert "not a symlink" in capsys.readouterr().err
     assert regular.read_text() == "keep me"
 

@@ -58,7 +58,8 @@ def test_nan_fault_probability() -> None:
 
 
 @pytest.mark.parametrize("opt", [["--mode-change-s", "nan"], ["--mode-change-s", "inf"],
-                                 ["--height", "nan"], ["--pitch", "inf"], ["--seed", "-1"]])
+                                 ["--height", "nan"], ["--pitch", "inf"], ["--seed", "-1"],
+                                 ["--pitch", "0"], ["--pitch", "91"], ["--height", "-1"]])
 def test_non_finite_numbers(tmp_path: Path, opt: list[str]) -> None:
     err = refused("--link", str(tmp_path / "lms"), *opt)
     assert opt[0] in err

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -11,6 +13,7 @@ from hal.sick import commands as cmd
 from hal.sick import replies as rep
 from hal.sick.config import LmsConfig
 from hal.sick.crc import crc16, crc16_reference
+from hal.sick.emulator.scene import RoadScene, beam_azimuths, road_scan
 from hal.sick.ranges import UNIT_CM, UNIT_MM, RangeCoding, decode_ranges, encode_ranges
 from hal.sick.status import LmsStatus
 from hal.sick.telegram import Telegram, TelegramError, decode, reply
@@ -135,6 +138,17 @@ def test_encode_ranges_codes_no_echo_and_overflow() -> None:
     coding = RangeCoding()
     words = encode_ranges(np.array([np.nan, 100.0, 7.25]), coding)
     assert list(words) == [0x1FFF, 0x1FF7, 725]
+
+
+def test_an_infinite_range_is_overflow_without_a_warning() -> None:
+    # A beam that meets nothing (the road scene at pitch 0) is +inf: before, it went through
+    # nan_to_num to the largest float and the division overflowed with a RuntimeWarning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        words = encode_ranges(np.array([np.inf, -np.inf, 1.5]), RangeCoding())
+        ranges, _ = road_scan(RoadScene(pitch_deg=0.0), beam_azimuths())
+    assert list(words) == [0x1FF7, 0, 150]
+    assert np.all(np.isinf(ranges))
 
 
 def test_config_and_status_round_trip() -> None:

@@ -61,6 +61,12 @@ def road_scan(scene: RoadScene, azimuth: np.ndarray) -> tuple[np.ndarray, np.nda
     A beam at azimuth a in a plane pitched down by p has direction (forward cos a cos p,
     left sin a, up -cos a sin p); it meets the plane z = -h at t = h / (cos a sin p).
     """
+    # A level beam (pitch 0) never meets the road or the verge: range inf ("beyond the range").
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _road_scan(scene, azimuth)
+
+
+def _road_scan(scene: RoadScene, azimuth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     h, w, hc = scene.height_m, scene.road_half_width_m, scene.curb_height_m
     drop = np.cos(azimuth) * np.sin(np.radians(scene.pitch_deg))  # metres down per metre
     side = np.sin(azimuth)
