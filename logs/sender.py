@@ -24,6 +24,8 @@ class BusSender:
     def __init__(self, session: zenoh.Session) -> None:
         self.session = session
         self._pubs: dict[str, zenoh.Publisher] = {}
+        #: Whether any put had a subscriber: playing to nobody is worth a warning.
+        self.reached = False
 
     def prepare(self, rec: Record) -> tuple[zenoh.Publisher, bytes, bytes | None]:
         """The publisher and the bytes to put, made before the message is due."""
@@ -35,9 +37,10 @@ class BusSender:
         payload, attachment = split(rec.data)
         return pub, payload, attachment
 
-    @staticmethod
-    def send(prepared: tuple[zenoh.Publisher, bytes, bytes | None]) -> None:
+    def send(self, prepared: tuple[zenoh.Publisher, bytes, bytes | None]) -> None:
         pub, payload, attachment = prepared
+        if not self.reached:  # asked only until the first subscriber is seen
+            self.reached = bool(pub.matching_status.matching)
         if attachment is None:
             pub.put(payload)
         else:

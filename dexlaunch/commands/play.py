@@ -152,6 +152,10 @@ def run(args: argparse.Namespace) -> int:
     warn_new_damage("played")
     damaged = [r for r in readers if r.damage]
     print(f"played {player.sent} messages")
+    if player.sent and not sender.reached:
+        where = ", ".join(bus.config.connect or bus.config.listen)
+        warn(f"no subscriber of the played topics was reached on {where}: the messages went "
+             "to nobody (is the stack running there? --connect)")
     return 1 if damaged else 0
 
 

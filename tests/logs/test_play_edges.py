@@ -134,9 +134,20 @@ def test_nothing_is_published_before_a_selection_or_range_error(hub, tmp_path: P
         r = dexlaunch("play", str(log), "--connect", ep, "--delay", "0.3", "--rate", "8",
                       timeout=20)
         assert r.returncode == 0, r.stderr
+        assert "no subscriber" not in r.stderr, r.stderr
         assert wait_until(lambda: LINES in got and "dex/clock" in got, 5)
     finally:
         sub.undeclare()
+
+
+def test_playing_to_nobody_says_so(tmp_path: Path) -> None:
+    # Before, a play that no subscriber heard (the stack not running, a wrong --connect) ended
+    # as "played N messages" like one that fed the stack.
+    log = synthetic_log(tmp_path / "a.mcap", seconds=1.0, hz=50)
+    r = dexlaunch("play", str(log), "--rate", "8", *ALONE, timeout=20)
+    assert r.returncode == 0, r.stderr  # a log may be played before anyone listens
+    assert re.search(r"played [1-9]\d* messages", r.stdout), r.stdout
+    assert "warning: no subscriber of the played topics was reached on tcp/" in r.stderr
 
 
 # ---- 3. a loop goes back to --start ---------------------------------------------------------------
