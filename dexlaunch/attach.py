@@ -32,6 +32,11 @@ class AttachError(RuntimeError):
     pass
 
 
+#: After declaring its token, how long an attach waits before looking for others: longer than
+#: the 0.5 s check, so a concurrent attach that passed it has declared its token too.
+SETTLE_S = 0.6
+
+
 def parse_overrides(items: list[str]) -> dict[str, object]:
     """`k=v` pairs; v is read as YAML (5, 0.5, true, [1, 2], text)."""
     out: dict[str, object] = {}
@@ -56,6 +61,7 @@ class Attach:
     connect: list[str]
     shm: bool = True
     handover_s: float = 15.0
+    holder: str = ""  # who holds the slot, as the launcher shows it (default host:pid)
 
     def _alive(self, bus: Bus) -> bool:
         key = alive_key(self.spec.computer, self.spec.name)
@@ -63,14 +69,21 @@ class Attach:
 
     def take_slot(self, bus: Bus) -> None:
         """Hold the attach token and wait until the owner's copy is gone."""
-        holder = f"{socket.gethostname()}:{os.getpid()}"
-        key = attach_key(self.spec.computer, self.spec.name)
+        holder = self.holder or f"{socket.gethostname()}:{os.getpid()}"
+        own = attach_key(self.spec.computer, self.spec.name, holder.replace("/", "_"))
         # A second attach used to wait for the first one's copy to go and then start, while
         # the launcher, told RELEASE by the first, restarted its own: two copies published.
-        if any(r.ok is not None for r in bus.session.liveliness().get(key, timeout=0.5)):
-            raise AttachError(f"{self.spec.name} is attached already (another `dexlaunch "
-                              "attach` holds it); stop that one first")
-        bus.token(key)
+        if self._holders(bus):
+            raise self._taken()
+        token = bus.token(own)
+        # Two attaches started together both pass that check (each asks for 0.5 s). Once the
+        # tokens are out, and after long enough for a concurrent one to have declared its own,
+        # every holder sees the same set and the smallest key keeps the slot.
+        time.sleep(SETTLE_S)
+        holders = self._holders(bus)
+        if holders and holders[0] != own:
+            token.undeclare()
+            raise self._taken()
         pub = bus.publisher("dex/control/launch")
         deadline = time.monotonic() + self.handover_s
         while self._alive(bus):
@@ -82,6 +95,16 @@ class Attach:
                                   holder=holder))
             time.sleep(0.1)
         self._pub, self._holder = pub, holder
+
+    def _holders(self, bus: Bus) -> list[str]:
+        """The keys of the attach tokens of this module, sorted."""
+        pattern = attach_key(self.spec.computer, self.spec.name) + "/**"
+        replies = bus.session.liveliness().get(pattern, timeout=0.5)
+        return sorted(str(r.ok.key_expr) for r in replies if r.ok is not None)
+
+    def _taken(self) -> AttachError:
+        return AttachError(f"{self.spec.name} is attached already (another `dexlaunch attach` "
+                           "holds it); stop that one first")
 
     def release(self) -> None:
         self._pub.put(LaunchControl(stamp=time.time_ns(), source=self._holder,

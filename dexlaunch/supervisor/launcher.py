@@ -42,8 +42,11 @@ def launcher_key(computer: str) -> str:
     return f"{LAUNCHER_PREFIX}/{computer}"
 
 
-def attach_key(computer: str, module: str) -> str:
-    return f"{ATTACH_PREFIX}/{computer}/{module}"
+def attach_key(computer: str, module: str, holder: str = "") -> str:
+    """The liveliness token of an attach: one per holder, so two attaches can tell each other
+    apart (`holder` is a single key chunk); without `holder`, the module's prefix."""
+    base = f"{ATTACH_PREFIX}/{computer}/{module}"
+    return f"{base}/{holder}" if holder else base
 
 
 def local_endpoint(ep: str) -> str:
@@ -143,13 +146,15 @@ class Launcher:
         else:
             self.alive.add(key)
         if key.startswith(ATTACH_PREFIX + "/"):
-            _computer, _sep, module = key[len(ATTACH_PREFIX) + 1:].partition("/")
+            computer, _sep, rest = key[len(ATTACH_PREFIX) + 1:].partition("/")
+            module = rest.partition("/")[0]
             slot = self.slots.get(module)
-            if slot is not None and _computer == slot.spec.computer:
-                if "DELETE" in kind:
-                    slot.release("the attach token is gone")
-                else:
+            if slot is not None and computer == slot.spec.computer:
+                if "DELETE" not in kind:
                     slot.attach(f"token {key}")
+                elif not any(k.startswith(attach_key(computer, module) + "/")
+                             for k in self.alive):  # the last holder's token went
+                    slot.release("the attach token is gone")
         elif slot := self._slot_of_alive(key):
             if "DELETE" in kind:
                 slot.wake.set()  # a token went: a slot waiting to take over may start

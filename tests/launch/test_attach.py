@@ -11,6 +11,9 @@ from pathlib import Path
 
 import psutil
 
+from dexlaunch.attach import Attach, AttachError
+from dexlaunch.client import open_client
+from dexlaunch.manifest import load_manifest
 from tests.conftest import REPO, free_port
 from tests.launch.helpers import PY, LauncherProc, running, wait_until, write_manifest
 from topics.bus import Bus, BusConfig
@@ -118,4 +121,49 @@ def test_attach_of_a_module_killed_by_a_signal_exits_128_plus_the_signal(tmp_pat
         if att is not None and att.poll() is None:
             att.kill()
             att.wait(timeout=5)
+        la.close()
+
+
+def test_two_attaches_at_the_same_moment_take_the_slot_once(tmp_path: Path) -> None:
+    # Both used to pass the "attached already" check when they made it at the same moment
+    # (two terminals, a script), and both started their copy of the module.
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    man = write_manifest(tmp_path / "att.yaml", "att2", [{"name": "pc", "listen": [ep]}], [
+        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
+         "params": {"rate_hz": 20}}])
+    spec = next(m for m in load_manifest(man).all_modules() if m.name == "tick")
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    buses: list[Bus] = []
+    try:
+        assert la.wait_line("pc/tick: running", 20), la.text()
+        buses = [open_client([ep]) for _ in range(2)]
+        atts = [Attach(spec, {}, [ep], holder=h) for h in ("host-a:1", "host-b:2")]
+        together = threading.Barrier(2, timeout=10)
+        outcome: dict[int, str] = {}
+
+        def take(i: int) -> None:
+            together.wait()
+            try:
+                atts[i].take_slot(buses[i])
+                outcome[i] = "holds"
+            except AttachError as exc:
+                outcome[i] = str(exc)
+
+        threads = [threading.Thread(target=take, args=(i,)) for i in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=30)
+        assert sorted(outcome) == [0, 1], outcome
+        assert list(outcome.values()).count("holds") == 1, outcome
+        assert any("attached already" in o for o in outcome.values()), outcome
+        winner = next(i for i, o in outcome.items() if o == "holds")
+        time.sleep(1.0)
+        assert len(la.started()["tick"]) == 1, "the launcher restarted its copy while attached"
+        atts[winner].release()
+        assert wait_until(lambda: len(la.started()["tick"]) == 2, 20), la.text()  # handed back
+        assert la.stop(signal.SIGINT) == 0, la.text()
+    finally:
+        for b in buses:
+            b.close()
         la.close()
