@@ -66,7 +66,7 @@ class ColorRoadbedParams(TrackParams):
                                                                           min_points=5, count_norm=20, max_a=0.03,
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
-    seed: int = Field(0, description="random seed of the RANSAC draws")
+    seed: int = Field(0, ge=0, description="random seed of the RANSAC draws")
 
 
 class ColorRoadbed:

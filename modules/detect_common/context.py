@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -64,9 +62,6 @@ def load_context(path: str | Path) -> RoadContext:
             msg = "unknown field" + (f"; RoadContext has {', '.join(RoadContext.model_fields)}" if len(loc) == 1
                                      else f"; a line has {', '.join(LineFit.model_fields)}")
         raise ContextFileError(f"{path}:{_line(lines, loc)}: {_dotted(loc)}: {msg} (got {first.get('input')!r})") from None
-    for loc, value in _numbers(ctx.model_dump(), ()):
-        if not math.isfinite(value):
-            raise ContextFileError(f"{path}:{_line(lines, loc)}: {_dotted(loc)}: must be a finite number (got {value!r})")
     return ctx
 
 
@@ -106,13 +101,3 @@ def _dotted(loc: tuple[object, ...]) -> str:
     return ".".join(str(p) for p in loc)
 
 
-def _numbers(value: Any, at: tuple[object, ...]) -> Iterator[tuple[tuple[object, ...], float]]:
-    """Every float in a model dump, with its path."""
-    if isinstance(value, dict):
-        for k, v in value.items():
-            yield from _numbers(v, (*at, k))
-    elif isinstance(value, list):
-        for k, v in enumerate(value):
-            yield from _numbers(v, (*at, k))
-    elif isinstance(value, float):
-        yield at, value

@@ -11,19 +11,20 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.lanegeom import Fit
 from modules.lanegeom.difference import fit_difference
 from modules.lanegeom.ransac import RansacParams, ransac_fit
 from topics.messages.lines import LineKind, LinePosition
+from topics.runtime import FiniteParams
 
 
-class RansacSettings(BaseModel):
+class RansacSettings(FiniteParams):
     """The A4 knobs the detectors expose."""
 
     order: int = Field(2, ge=1, le=2, description="fit order (the thesis uses 2nd order)")
-    hypotheses: int = Field(100, ge=1, description="random hypotheses per fit")
+    hypotheses: int = Field(100, ge=1, le=10_000, description="random hypotheses per fit (each is a row of the inlier matrix)")
     cutoff_near: float = Field(0.15, gt=0, description="m, inlier distance at 5 m")
     cutoff_far: float = Field(0.45, gt=0, description="m, inlier distance at 40 m")
     distinct: float = Field(0.25, gt=0, description="m^2, A1 difference between returned fits")

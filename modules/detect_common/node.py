@@ -17,10 +17,10 @@ from modules.detect_common.frame import frame_to_bgr
 from modules.lanegeom import CameraCalibration
 from modules.lanegeom.calibration_io import calibration_problems, load_calibration_as
 from topics.messages import CameraFrame
-from topics.runtime import Module
+from topics.runtime import FiniteParams, Module
 
 
-class CameraNodeParams(BaseModel):
+class CameraNodeParams(FiniteParams):
     model_config = {"extra": "forbid"}
     camera: str = Field("front_center", description="camera id: reads dex/camera/<camera>/frame")
     calibration: str = Field(..., description="camera calibration YAML (lanegeom format)")

@@ -17,17 +17,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.lanegeom import Fit
 from topics.messages.lines import LinePosition, RoadContext
+from topics.runtime import FiniteParams
 
 _LEFT = (LinePosition.LEFT, LinePosition.LEFT_CURB)
 _RIGHT = (LinePosition.RIGHT, LinePosition.RIGHT_CURB)
 STRAIGHT = np.zeros(3)
 
 
-class TrackParams(BaseModel):
+class TrackParams(FiniteParams):
     """The tracking parameters every region detector that carries its own centre shares."""
 
     track_age: int = Field(2, ge=0, description="frames its own last edges stand in for the context's centreline "

@@ -12,7 +12,7 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.detect_common.context import is_straight, predicted_fits
 from modules.detect_common.frame import plane
@@ -33,11 +33,12 @@ from modules.edge_crawler.support import support
 from modules.lanegeom import CameraCalibration, Fit, stack_coeffs
 from modules.lanegeom.difference import difference_matrix, fit_difference
 from topics.messages.lines import LineKind, RoadContext
+from topics.runtime import FiniteParams
 
 Plane = Literal["blue", "green", "red", "gray"]
 
 
-class EdgeCrawlerParams(BaseModel):
+class EdgeCrawlerParams(FiniteParams):
     """Every knob of section 7; defaults are the NQE setup where the thesis gives one."""
 
     model_config = {"extra": "forbid"}

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.detect_common.lines import Consistency, RansacSettings, ransac_lines
 from modules.detect_common.result import Detection
@@ -28,9 +28,10 @@ from modules.lidar_road.profile import (
 )
 from topics.messages.lines import LineKind, LinePosition, RoadContext
 from topics.messages.sensors import LidarScan
+from topics.runtime import FiniteParams
 
 
-class LidarRoadParams(BaseModel):
+class LidarRoadParams(FiniteParams):
     model_config = {"extra": "forbid"}
     name: str = Field("lidar_road", description="detector name (LineFit.source)")
     window: int = Field(4, ge=1, description="beams each side for edges, flatness and steps")
@@ -58,7 +59,7 @@ class LidarRoadParams(BaseModel):
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last scan")
     paint_alone: float = Field(0.5, ge=0, le=1, description="paint confidence factor when no curb is seen (6.5: "
                                "much less reliable without curbs)")
-    seed: int = Field(0, description="random seed of the RANSAC draws")
+    seed: int = Field(0, ge=0, description="random seed of the RANSAC draws")
 
 
 @dataclass(frozen=True, slots=True)

@@ -6,19 +6,19 @@ scans' stamp difference (thesis 6.5: detections collected over time).
 
 from __future__ import annotations
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.lanegeom import LidarCalibration
 from modules.lanegeom.calibration_io import calibration_problems, load_calibration_as
 from modules.lidar_road.core import LidarRoad, LidarRoadParams, motion_between
 from topics.messages import LidarScan
-from topics.runtime import Module
+from topics.runtime import FiniteParams, Module
 
 #: Longest scan-to-scan time the vehicle's motion is integrated over (the LMS sends 75 scans/s).
 MAX_SCAN_GAP_S = 1.0
 
 
-class Params(BaseModel):
+class Params(FiniteParams):
     model_config = {"extra": "forbid"}
     lidar: str = Field("road", description="LIDAR id: reads dex/lidar/<lidar>/scan")
     calibration: str = Field(..., description="LIDAR calibration YAML (lanegeom format)")

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.detect_common.context import predicted_fits
 from modules.detect_common.frame import plane
@@ -23,9 +23,10 @@ from modules.detect_common.result import Detection, Rejected
 from modules.lanegeom import CameraCalibration, Fit
 from modules.rake_edge.scan import paint_pairs, row_edges
 from topics.messages.lines import LineKind, LinePosition, RoadContext
+from topics.runtime import FiniteParams
 
 
-class RakeEdgeParams(BaseModel):
+class RakeEdgeParams(FiniteParams):
     model_config = {"extra": "forbid"}
     name: str = Field("rake_edge", description="detector name (LineFit.source)")
     plane: str = Field("gray", description="image plane: gray, blue, green or red")
@@ -45,7 +46,7 @@ class RakeEdgeParams(BaseModel):
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(distinct=1.0, max_a=0.03, max_b=1.0))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     consistency_scale: float = Field(0.4, gt=0, description="m rms: agreement scale for consistency over time")
-    seed: int = Field(0, description="random seed of the RANSAC draws (reproducible runs)")
+    seed: int = Field(0, ge=0, description="random seed of the RANSAC draws (reproducible runs)")
 
 
 class RakeEdge:

@@ -16,7 +16,7 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.detect_common.endpoints import consistent_endpoints
 from modules.detect_common.frame import plane
@@ -35,9 +35,10 @@ from modules.side_camera.columns import (
     step_tops,
 )
 from topics.messages.lines import LineKind, LinePosition, RoadContext
+from topics.runtime import FiniteParams
 
 
-class SideCameraParams(BaseModel):
+class SideCameraParams(FiniteParams):
     model_config = {"extra": "forbid"}
     name: str = Field("side_camera", description="detector name (LineFit.source)")
     side: Literal["left", "right"] = Field("left", description="which side the camera looks at")
@@ -85,7 +86,7 @@ class SideCameraParams(BaseModel):
     ransac: RansacSettings = Field(default_factory=lambda: RansacSettings(order=1, cutoff_near=0.2, cutoff_far=0.4,
                                                                           min_points=6, count_norm=30))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
-    seed: int = Field(0, description="random seed of the RANSAC draws")
+    seed: int = Field(0, ge=0, description="random seed of the RANSAC draws")
 
 
 def gate_values(bgr: np.ndarray, name: str) -> np.ndarray:

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from modules.detect_common.frame import plane
 from modules.detect_common.ground import ScaledView
@@ -36,9 +36,10 @@ from modules.texture_road.ends import (
     weak_boundary_factor,
 )
 from topics.messages.lines import LineKind, LinePosition, RoadContext
+from topics.runtime import FiniteParams
 
 
-class TextureParams(BaseModel):
+class TextureParams(FiniteParams):
     """Texture classification knobs shared with the Side Camera detector."""
 
     model_config = {"extra": "forbid"}
@@ -83,7 +84,7 @@ class TextureRoadParams(TextureParams, TrackParams):
                                                                           max_b=1.5))
     consistency_weight: float = Field(0.3, ge=0, le=1, description="share of confidence earned by agreeing with the last frame")
     road_width: float = Field(7.2, gt=0, description="m: expected road width without a context (to centre on one edge)")
-    seed: int = Field(0, description="random seed of the RANSAC draws")
+    seed: int = Field(0, ge=0, description="random seed of the RANSAC draws")
 
 
 def classify_texture(bgr: np.ndarray, cal: CameraCalibration, p: TextureParams,

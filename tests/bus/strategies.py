@@ -84,7 +84,7 @@ def camera_frames(draw) -> CameraFrame:
 
 @st.composite
 def lidar_scans(draw) -> LidarScan:
-    n = draw(st.integers(0, 181))
+    n = draw(st.integers(1, 181))  # a scan has at least one beam
     return LidarScan(stamp=draw(st.integers(0, 2**62)), scan_index=draw(st.integers(0, 2**40)),
                      ranges=draw(hnp.arrays(np.float32, n)),
                      flags=draw(hnp.arrays(np.uint16, n)),

@@ -143,11 +143,11 @@ def test_context_numbers_must_be_finite_and_huge_lengths_draw(tmp_path: Path) ->
     nan.write_text(f"predicted_lines:\n  - {LINE}\n  - a: .nan\n    b: 0\n    c: 1.9\n    confidence: 1\n"
                    "    valid_length: 40\n")
     refused(detect("rake_edge", FRAME, "--calibration", LANEGEOM_YAML, "--context", nan),
-            f"{nan}:3: predicted_lines.1.a: must be a finite number (got nan)")
+            f"{nan}:3: predicted_lines.1.a: Input should be a finite number (got nan)")
     inf = tmp_path / "inf.yaml"
     inf.write_text("straight: true\npredicted_lines:\n  - {a: 0, b: 0, c: 1, confidence: 1, valid_length: 1e999}\n")
     refused(detect("rake_edge", FRAME, "--calibration", LANEGEOM_YAML, "--context", inf),
-            f"{inf}:3: predicted_lines.0.valid_length: must be a finite number (got inf)")
+            f"{inf}:3: predicted_lines.0.valid_length: Input should be a finite number (got '1e999')")
 
 
 def test_context_errors_name_the_line_of_the_value_and_unknown_fields(tmp_path: Path) -> None:

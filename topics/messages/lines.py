@@ -13,6 +13,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from topics.messages.base import ArrayF64, Message
 
+#: A lane narrower or wider than this is no road (DARPA lanes were 3-5 m; the sim's widest 7 m).
+MIN_LANE_WIDTH_M, MAX_LANE_WIDTH_M = 1.0, 20.0
+MAX_LANES = 16  # lanes of one direction
+
 
 class LinePosition(StrEnum):
     """Which line of the road a fit is (thesis 8.3, line identification)."""
@@ -34,9 +38,13 @@ class LineKind(StrEnum):
 
 
 class LineFit(BaseModel):
-    """One candidate lane line, thesis section 6: fit, confidence 0..1 and valid length."""
+    """One candidate lane line, thesis section 6: fit, confidence 0..1 and valid length.
 
-    model_config = ConfigDict(extra="ignore")
+    Every number is finite: a NaN or infinite fit from a peer is malformed (dropped and
+    counted), not a line that silently empties a detector's search.
+    """
+
+    model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
 
     a: float = Field(description="x = a*y^2 + b*y + c; a in 1/m")
     b: float = Field(description="slope dx/dy at y=0, dimensionless")
@@ -61,10 +69,14 @@ class RoadContext(Message):
     """Road knowledge the Road Tracker publishes for the detectors (thesis 8, 8.4)."""
 
     SCHEMA: ClassVar[str] = "dex.RoadContext"
+    model_config = ConfigDict(allow_inf_nan=False)
+
     predicted_lines: list[LineFit] = Field(default_factory=list)
     straight: bool = Field(default=False, description="road ahead is straight enough for 1st-order fits")
-    lane_width: float = Field(default=3.6, gt=0.0, description="m")
-    num_lanes: int = Field(default=1, ge=1)
+    # Bounds of a road, not of a message: the detectors size their searches by these, and a
+    # lane of 1e-6 m made one frame of Color Roadbed take 3 GB.
+    lane_width: float = Field(default=3.6, ge=MIN_LANE_WIDTH_M, le=MAX_LANE_WIDTH_M, description="m")
+    num_lanes: int = Field(default=1, ge=1, le=MAX_LANES)
     current_lane: int = Field(default=1, ge=1, description="1 = leftmost lane of the direction")
     centerline: LineFit | None = Field(default=None, description="last centreline of the whole system")
 

@@ -78,6 +78,8 @@ class LidarScan(Message):
     @model_validator(mode="after")
     def _check_lengths(self) -> LidarScan:
         n = len(self.ranges)
+        if n == 0:  # the detectors pad and filter along the beams
+            raise ValueError("a scan has no beams")
         if len(self.flags) != n or len(self.reflectivity) != n:
             raise ValueError(f"ranges/flags/reflectivity lengths differ: {n}, {len(self.flags)}, {len(self.reflectivity)}")
         return self

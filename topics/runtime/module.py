@@ -24,7 +24,7 @@ import traceback
 from collections.abc import Awaitable, Callable
 from typing import Any, ClassVar
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ConfigDict
 
 from topics import registry
 from topics.bus import STATS, Bus, LatestReader, Publisher
@@ -37,6 +37,14 @@ from topics.runtime.status import CpuMeter, rss_mb
 log = logging.getLogger("topics.runtime")
 
 ALIVE_PREFIX = "dex/alive"
+
+
+class FiniteParams(BaseModel):
+    """Base of module parameter models: every float is finite, so a JSON `Infinity` or a YAML
+    `.inf` in a manifest or `--params` is refused with the field named instead of run (an
+    infinite RANSAC cutoff made Rake Edge report each fit twice)."""
+
+    model_config = ConfigDict(allow_inf_nan=False)
 
 
 class NoParams(BaseModel):
