@@ -3,6 +3,7 @@ loop hangs (its heartbeat stops while the process stays alive), one that reads a
 
 from __future__ import annotations
 
+import asyncio
 import os
 import time
 
@@ -144,3 +145,16 @@ class ThreadDies(Module):
     def _device(self) -> None:
         time.sleep(self.params.after_s)
         raise OSError(5, "Input/output error")
+
+
+class TaskDies(Module):
+    """A task of its own (Module.spawn) raises after `after_s`, as a simulator's run loop did."""
+
+    Params = FaultParams
+
+    async def setup(self) -> None:
+        self.spawn(self._loop())
+
+    async def _loop(self) -> None:
+        await asyncio.sleep(self.params.after_s)
+        raise ValueError("scale < 0")

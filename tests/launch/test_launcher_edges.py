@@ -13,6 +13,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from tests.cli import assert_refused, dexlaunch
 from tests.conftest import REPO, free_port, wait_until
 from tests.launch.helpers import LauncherProc, running, session_processes, write_manifest
@@ -180,10 +182,13 @@ def test_unusable_options_are_refused_before_anything_starts(tmp_path: Path) -> 
     assert_refused(dexlaunch("up", man, "--only", ","), "names no module")
 
 
-def test_a_module_whose_device_thread_dies_ends_so_the_launcher_restarts_it(tmp_path: Path) -> None:
+@pytest.mark.parametrize("entry", ["ThreadDies", "TaskDies"])
+def test_a_module_whose_device_thread_dies_ends_so_the_launcher_restarts_it(tmp_path: Path,
+                                                                           entry: str) -> None:
     # Before, the module lived on with its status and no data (a SICK node whose driver thread
-    # died on an unplug), and exited 0 at the end, so on-failure never restarted it.
-    man = manifest(tmp_path, [{"name": "dev", "entry": "tests.launch.fault_modules:ThreadDies",
+    # died on an unplug; a simulated controller whose run task raised), and exited 0 at the
+    # end, so on-failure never restarted it.
+    man = manifest(tmp_path, [{"name": "dev", "entry": f"tests.launch.fault_modules:{entry}",
                                "computer": "pc", "params": {"after_s": 0.5},
                                "restart": {"max_restarts": 1, "backoff_s": 0.1}}])
     la = LauncherProc(man, log_dir=tmp_path / "logs")

@@ -102,7 +102,7 @@ class Module:
         self.message = ""
         self.errors = 0
         self.stopping = threading.Event()  # for threads started with spawn_thread
-        self.thread_failed = False  # a spawn_thread thread raised before the stop: exit 1
+        self.thread_failed = False  # a spawned thread or task raised before the stop: exit 1
         self._outputs: list[Publisher] = []
         self._inputs: list[LatestReader[Any] | EventInput] = []
         self._optional: set[int] = set()  # id() of inputs whose staleness does not degrade
@@ -171,9 +171,23 @@ class Module:
         self.spawn(on_schedule(period_s, lambda: self._call(fn)))
 
     def spawn(self, coro: Awaitable[Any]) -> asyncio.Task[Any]:
+        """A task of the module; if it raises before the stop, the module ends with code 1
+        (like a failed `spawn_thread`): a simulated controller whose run loop died stayed
+        RUNNING and sent nothing, silently."""
         task = asyncio.ensure_future(coro)
         self._tasks.append(task)
+        task.add_done_callback(self._task_done)
         return task
+
+    def _task_done(self, task: asyncio.Task[Any]) -> None:
+        if task.cancelled() or self.stopping.is_set() or task.exception() is None:
+            return
+        exc = task.exception()
+        self.errors += 1
+        self.message = f"task failed: {type(exc).__name__}: {exc}"
+        log.error("%s: task %s failed", self.name, task.get_coro(), exc_info=exc)
+        self.thread_failed = True
+        self.request_stop()
 
     def spawn_thread(self, fn: Callable[..., Any], *args: Any) -> threading.Thread:
         """A daemon thread for blocking device I/O; it should return once `self.stopping` is set."""
