@@ -28,6 +28,9 @@ from topics.yamlcheck import yaml_problem
 
 C = TypeVar("C", CameraCalibration, LidarCalibration)
 
+MAX_IMAGE_SIDE = 100_000  # px; far beyond any camera, small enough that a typo is caught
+MAX_DISTORTION = 1e6  # |coefficient|; OpenCV's rational model stays well below this
+
 
 class CalibrationError(ValueError):
     """A calibration file that cannot be used; the message names file, line and value."""
@@ -114,15 +117,26 @@ def parse_calibration(text: str, name: str = "<string>") -> CameraCalibration | 
     if kind != "camera":
         raise CalibrationError(f"{name}:{reader.line('kind')}: kind must be camera or lidar, got {kind!r}")
     size = reader.array("image_size", (2,))
-    if np.any(size <= 0):
-        raise CalibrationError(f"{name}:{reader.line('image_size')}: image_size must be positive, got {size.tolist()}")
+    # Whole pixels only: int() would truncate 1280.9, and 0.5 would become a 0-pixel image.
+    if np.any(size != np.round(size)) or np.any(size < 1) or np.any(size > MAX_IMAGE_SIDE):
+        raise reader.fail("image_size", f"expected two whole numbers from 1 to {MAX_IMAGE_SIDE}, got {size.tolist()}")
     h = reader.array("ground_from_image", (3, 3), required=False)
-    if h is not None and abs(np.linalg.det(h)) < 1e-300:
-        raise CalibrationError(f"{name}:{reader.line('ground_from_image')}: ground_from_image is singular")
+    if h is not None:
+        # A homography is defined up to scale, so judge singularity by the condition number
+        # (scale-free; det underflows at 1e-110 and overflows at 1e300), then bring it to the
+        # scale our writers use (largest |entry| 1) so later products neither overflow nor underflow.
+        cond = np.linalg.cond(h)
+        if not cond < 1.0 / np.finfo(float).eps:
+            raise CalibrationError(f"{name}:{reader.line('ground_from_image')}: ground_from_image is singular "
+                                   f"(condition number {cond:.3g})")
+        h = h / np.abs(h).max()
     k = reader.array("camera_matrix", (3, 3), required=False)
     dist = reader.array("distortion", None, required=False)
     if dist is not None and dist.size not in (4, 5, 8, 12, 14):
         raise CalibrationError(f"{name}:{reader.line('distortion')}: distortion needs 4, 5, 8, 12 or 14 values, got {dist.size}")
+    if dist is not None and np.any(np.abs(dist) > MAX_DISTORTION):
+        # Real lenses are far below this; a larger value only overflows the lens model later.
+        raise reader.fail("distortion", f"values must be within +-{MAX_DISTORTION:g}, got {dist.tolist()}")
     return CameraCalibration(
         calibration_id=cal_id, size=(int(size[0]), int(size[1])), ground_from_image=h,
         camera_matrix=k, distortion=dist, mount=reader.mount(required=False),
@@ -164,19 +178,23 @@ class _Reader:
         return str(value)
 
     def array(self, key: str, shape: tuple[int, ...] | None, required: bool = True) -> np.ndarray | None:
+        """Finite numbers of the given shape; `shape` None means a flat list of any length."""
         if key not in self.fields:
             if required:
                 raise CalibrationError(f"{self.name}:{self.line(key)}: missing required field {key!r}")
             return None
         value = self._value(key, "numbers")
+        # numpy takes `true` as 1 (a 1280x1 image). Text stays accepted: PyYAML reads 1e-3 as text.
+        if _has_bool(value):
+            raise self.fail(key, f"expected numbers, got {value!r}")
         try:
             arr = np.array(value, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond float range
             raise self.fail(key, f"expected numbers, got {value!r}") from None
         if shape is not None and arr.shape != shape:
             raise self.fail(key, f"expected shape {list(shape)}, got {value!r}")
-        if shape is None:
-            arr = arr.ravel()
+        if shape is None and arr.ndim != 1:
+            raise self.fail(key, f"expected a flat list of numbers, got {value!r}")
         if not np.all(np.isfinite(arr)):
             raise self.fail(key, f"values must be finite, got {value!r}")
         return arr
@@ -188,9 +206,15 @@ class _Reader:
         if not isinstance(value, dict):
             raise self.fail(key, f"expected a mapping of numbers, got {value!r}")
         try:
-            return {str(k): float(v) for k, v in value.items()}
-        except (TypeError, ValueError):
+            if _has_bool(list(value.values())):  # float() takes `true` as 1
+                raise TypeError
+            numbers = {str(k): float(v) for k, v in value.items()}
+        except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond float range
             raise self.fail(key, f"expected numbers, got {value!r}") from None
+        for k, v in numbers.items():
+            if not np.isfinite(v):
+                raise self.fail(key, f"{k} must be finite, got {v!r}")
+        return numbers
 
     def mount(self, required: bool) -> Mount | None:
         if "mount" not in self.fields:
@@ -202,6 +226,18 @@ class _Reader:
         if unknown:
             raise self.fail("mount", f"unknown keys {sorted(unknown)} (use x, y, z, pitch, roll, yaw)")
         return Mount(**value)
+
+
+def _has_bool(value: Any) -> bool:
+    """Whether a YAML value, lists nested to any depth, holds a `true` or `false`."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, list):
+            stack.extend(item)
+        elif isinstance(item, bool):
+            return True
+    return False
 
 
 def _matrix(m: np.ndarray) -> list[list[float]]:

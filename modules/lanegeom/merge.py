@@ -50,10 +50,14 @@ def closest_point_distances(points1: np.ndarray, points2: np.ndarray) -> tuple[n
 def merge_fits(
     line1: Fit, line2: Fit, alpha: float = 0.5, params: MergeParams | None = None, force: bool = False
 ) -> MergeResult:
-    """Merge two fits (A3). Aborts (fit None) on a bad match unless `force`."""
+    """Merge two fits (A3). Aborts (fit None) on a bad match unless `force`, and always when a
+    fit or the step 2 statistics are not finite (no merge of a NaN fit is a usable line)."""
     if not 0.0 <= alpha <= 1.0:
         raise ValueError(f"alpha must be within 0..1, got {alpha}")
     p = params or MergeParams()
+    # Checked before sampling: a NaN length cannot be sampled, an infinite coefficient warns.
+    if not np.all(np.isfinite([*line1.coeffs, line1.valid_length, *line2.coeffs, line2.valid_length])):
+        return MergeResult(None, float("nan"), float("nan"), np.empty((0, 2)))
     # 1) points of both fits from 0 out to the shorter valid length b.
     b = min(line1.valid_length, line2.valid_length)
     pts1 = sample_points(line1.coeffs, b, p.step)
@@ -61,7 +65,11 @@ def merge_fits(
     # 2) closest-point pairs and their statistics; abort on a poor match unless forced.
     dist, idx = closest_point_distances(pts1, pts2)
     mean, var = float(dist.mean()), float(dist.var())
-    if not force and (var > p.max_variance or mean > p.max_mean_fraction * p.lane_width):
+    # A3 step 2's abort, also for statistics that are not finite (huge fits overflow the
+    # distances), which the comparisons alone would let through: `var > max_variance` is False for NaN.
+    if not (np.isfinite(mean) and np.isfinite(var)) or (
+        not force and (var > p.max_variance or mean > p.max_mean_fraction * p.lane_width)
+    ):
         return MergeResult(None, mean, var, np.empty((0, 2)))
     # 3) a point between each pair, weighted alpha towards line 1.
     head = alpha * pts1 + (1.0 - alpha) * pts2[idx]

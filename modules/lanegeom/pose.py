@@ -15,6 +15,7 @@ import numpy as np
 from modules.lanegeom.fit import DEFAULT_STEP, Fit, polyfit_xy, sample_points
 
 MIN_SAMPLE_LENGTH = 2.0  # m; a fit is sampled at least this far so the refit stays well posed
+MAX_SAMPLES = 1000  # points per refit, whatever the distance moved (a 2nd-order refit needs 3)
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,12 +66,19 @@ def apply_to_fit(
     """`fit` moved into the new frame: sample to its valid length, move, refit (8.2.2).
 
     The valid length drops by the distance travelled (not below 0) when `reduce_length`.
+    Raises ValueError for a pose change that is not finite (a NaN from a lost pose estimate).
     """
+    if not np.all(np.isfinite([change.dx, change.dy, change.dheading])):
+        raise ValueError(f"pose change must be finite, got {change!r}")
     # Sample past both ends by the distance moved, so the refit covers the same stretch of road
     # in the new frame (start - d .. length - d) without extrapolating.
     margin = change.distance
     length = max(fit.valid_length, fit.start + MIN_SAMPLE_LENGTH)
-    pts = apply_to_points(change, sample_points(fit.coeffs, length + margin, step, y0=fit.start - margin))
+    y0, y1 = fit.start - margin, length + margin
+    # Cap the sample count so a huge change (a pose jump) costs no more than a normal one; the
+    # points then spread out, which leaves a translation exact and a 2nd-order refit well posed.
+    step = max(step, (y1 - y0) / (MAX_SAMPLES - 1))
+    pts = apply_to_points(change, sample_points(fit.coeffs, y1, step, y0=y0))
     moved = fit.with_coeffs(polyfit_xy(pts[:, 0], pts[:, 1], order))
     if not reduce_length:
         return moved

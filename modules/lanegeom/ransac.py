@@ -72,11 +72,14 @@ def ransac_fit(
 
     `seeds` is an `(m, 3)` array of `[a, b, c]` candidate fits scored with the hypotheses; on a
     tie a seed wins. `rng` makes the result reproducible (default: a fresh unseeded Generator).
+    Raises ValueError when x and y differ in length.
     """
     p = params or RansacParams()
     rng = rng if rng is not None else np.random.default_rng()
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
+    if x.shape != y.shape:  # A4 pairs each x with its y; say so rather than fail to broadcast
+        raise ValueError(f"x and y differ in length: {x.size} vs {y.size}")
     k = p.order + 1
     seeds_y = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
     if x.size == 0 or (x.size < k and not len(seeds_y)):
