@@ -43,9 +43,25 @@ class ScaledView:
         return self.to_work(self.cal.ground_to_image(xy))
 
 
-def frame_size_matches(cal: CameraCalibration, shape: tuple[int, ...]) -> bool:
-    """True when an image of numpy `shape` has the calibration's (width, height)."""
-    return (shape[1], shape[0]) == (int(cal.size[0]), int(cal.size[1]))
+#: How far a frame's aspect ratio may differ from its calibration's (a 4:2:2 camera node
+#: crops an odd width by one pixel: 0.16 % at 640).
+ASPECT_TOLERANCE = 0.01
+
+
+def frame_size_problem(cal: CameraCalibration, width: int, height: int) -> str | None:
+    """Why a `width` x `height` frame cannot be mapped with `cal`, or None.
+
+    A frame may be the calibrated one scaled (a half-size stream: `ScaledView` maps it), so
+    only the aspect ratio must match; another shape would be stretched onto the ground and
+    give wrong lines (QA: a 3x3000 image gave two "lines" against a 1280x720 calibration).
+    """
+    cw, ch = int(cal.size[0]), int(cal.size[1])
+    if width < 1 or height < 1:
+        return f"a {width}x{height} frame has no pixels"
+    if abs((width / height) / (cw / ch) - 1.0) > ASPECT_TOLERANCE:
+        return (f"a {width}x{height} frame does not have the shape of calibration "
+                f"{cal.calibration_id!r} ({cw}x{ch}; a scaled frame keeps its aspect ratio)")
+    return None
 
 
 def in_range(xy: np.ndarray, near: float, far: float, half_width: float) -> np.ndarray:

@@ -9,15 +9,19 @@ module's heartbeat keeps beating while an image is processed.
 from __future__ import annotations
 
 import asyncio
+import logging
 from typing import Any, ClassVar
 
 from pydantic import BaseModel, Field
 
 from modules.detect_common.frame import frame_to_bgr
+from modules.detect_common.ground import frame_size_problem
 from modules.lanegeom import CameraCalibration
 from modules.lanegeom.calibration_io import calibration_problems, load_calibration_as
 from topics.messages import CameraFrame
 from topics.runtime import FiniteParams, Module
+
+log = logging.getLogger("modules.detect_common.node")
 
 
 class CameraNodeParams(FiniteParams):
@@ -49,9 +53,19 @@ class CameraDetectorNode(Module):
         self.out = self.output(f"dex/detect/{self.detector_name}/lines")
         self.ctx = self.input("dex/tracker/context", optional=True)  # works without it (issue 9)
         self.frames_done = 0
+        self.frames_refused = 0
+        self._sizes_logged: set[tuple[int, int]] = set()
         self.on(f"dex/camera/{self.params.camera}/frame", self.on_frame, maxlen=1)
 
     async def on_frame(self, frame: CameraFrame) -> None:
+        problem = frame_size_problem(self.cal, frame.width, frame.height)
+        if problem is not None:  # dropped and counted; logged once per frame size
+            self.frames_refused += 1
+            self.message = f"{self.frames_refused} frames refused: {problem}"
+            if (frame.width, frame.height) not in self._sizes_logged:
+                self._sizes_logged.add((frame.width, frame.height))
+                log.warning("%s: %s", self.name, problem)
+            return
         bgr = frame_to_bgr(frame)
         det = await asyncio.to_thread(self.core.detect, bgr, self.cal, self.ctx.get())
         self.out.put(det.report(frame.stamp, self.detector_name, frame.camera_id))

@@ -160,3 +160,34 @@ def test_every_camera_node_publishes_its_lines(hub, front_cal_file: Path, tmp_pa
         for proc in procs:
             stop(proc)
     assert all(proc.returncode == 0 for proc in procs)
+
+
+def test_a_frame_of_another_shape_than_the_calibration_is_refused(hub, front_cal_file: Path) -> None:
+    # Before, any size was stretched onto the calibration: a 3x3000 image gave two "lines".
+    # A frame of the same aspect (a half-size stream) is mapped by scale, and still detects.
+    bus, ep = hub
+    cal = dexter_camera().calibration("front_center")
+    img = render(two_lane_road(offset=-1.8), GroundGrid(cal))
+    frames = bus.publisher("dex/camera/front_center/frame")
+    lines = bus.latest("dex/detect/rake_edge/lines", timeout=5.0)
+    status = bus.latest("dex/status/rake_edge", timeout=5.0)
+    proc = start(ep, "modules.rake_edge.node:RakeEdgeNode", "rake_edge", {"calibration": str(front_cal_file)})
+    tall = np.zeros((3000, 4, 3), np.uint8)
+    seq = [0]
+
+    def put(data: np.ndarray) -> None:
+        seq[0] += 1
+        frames.put(CameraFrame(stamp=seq[0], camera_id="front_center", encoding=PixelEncoding.BGR8,
+                               width=data.shape[1], height=data.shape[0], sequence=seq[0], data=data))
+
+    try:
+        assert wait_for(lambda: (s := status.get()) is not None and "frames refused" in s.message,
+                        20, lambda: put(tall)), "the node did not refuse the 4x3000 frame"
+        assert "4x3000 frame does not have the shape" in status.get().message
+        assert lines.get() is None  # no report for such a frame
+        half = np.ascontiguousarray(img[::2, ::2])
+        assert wait_for(lambda: (r := lines.get()) is not None and len(r.fits) >= 2, 20,
+                        lambda: put(half)), "no lines from a half-size frame"
+        assert proc.poll() is None
+    finally:
+        stop(proc)
