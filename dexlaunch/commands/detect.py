@@ -7,10 +7,12 @@ import json
 import sys
 from collections import Counter
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from dexlaunch.commands._args import count
+from dexlaunch.commands._frame_names import unique_names
 
 HELP = """\
 Run one road detection module of thesis sections 6 and 7 on recorded data and print what it
@@ -24,7 +26,12 @@ log (camera frames of --camera, or for lidar_road the LIDAR scans plus the physi
 
 --overlay OUTDIR writes one PNG per frame in the thesis's style: curves or scanlines found (red),
 fits kept (green, with confidence), fits rejected by each filter (one colour per filter, named in
-the legend), edge points (yellow) and the predicted lines of --context (blue dashes).
+the legend), edge points (yellow) and the predicted lines of --context (blue dashes). Frame names
+are made safe as file names ([A-Za-z0-9._-]) and unique in a run (a repeat gets -2, -3, ...).
+
+Damaged input is skipped and the rest run: a folder's unreadable images (named, then counted at
+the end: exit 2), a log's records that do not decode (counted per topic at the end: exit 1), and a
+video that ends before its frame count (exit 1).
 
 Examples:
   dexlaunch detect rake_edge ../shared/data/udacity-calibration/test_images \\
@@ -103,13 +110,15 @@ def run(args: argparse.Namespace) -> int:
         problem = _overlay_problem(args.overlay)
         if problem:
             return _fail(f"--overlay {args.overlay}: {problem}")
+    skipped = Skipped()
     if entry.sensor == "lidar":
-        frames = _lidar_frames(args.input, args.camera or "road")
+        frames = _lidar_frames(args.input, args.camera or "road", skipped)
     else:
-        frames = _camera_frames(args.input, args.camera)
+        frames = _camera_frames(args.input, args.camera, skipped)
     n = 0
+    code = 0
     try:
-        for name, stamp, data in frames:
+        for name, stamp, data in unique_names(frames):
             _one(args, core, cal, ctx, name, stamp, data)
             n += 1
             if args.limit and n >= args.limit:
@@ -117,12 +126,13 @@ def run(args: argparse.Namespace) -> int:
     except InputError as exc:
         return _fail(str(exc))
     except DamagedInput as exc:  # docs/logs.md: read up to the damage, say where, exit 1
-        return _fail(f"{exc}; read {n} frame{'' if n == 1 else 's'} before it", code=1)
+        code = _fail(f"{exc}; read {n} frame{'' if n == 1 else 's'} before it", code=1)
     except OutputError as exc:
-        return _fail(str(exc), code=1)
-    if n == 0:
+        code = _fail(str(exc), code=1)
+    code = max(code, skipped.report(args.input))
+    if n == 0 and code == 0:
         return _fail(f"{args.input}: no frames found")
-    return 0
+    return code
 
 
 def _overlay_problem(folder: Path) -> str:
@@ -155,7 +165,36 @@ class OutputError(Exception):
     """An overlay picture that could not be written; the message names the file."""
 
 
-def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
+@dataclass
+class Skipped:
+    """Input a run left out and went on without; said after the last frame, so one bad record or
+    file does not cost the good ones after it, and the exit code still tells of it."""
+
+    dropped: dict[str, tuple[int, str]] = field(default_factory=dict)  # log topic -> (records, first reason)
+    unreadable: int = 0  # files of a folder
+    tried: int = 0
+    video_end: str = ""  # a video that ended before the frame count of its container
+
+    def drop(self, topic: str, reason: str) -> None:
+        n, first = self.dropped.get(topic, (0, reason))
+        self.dropped[topic] = (n + 1, first)
+
+    def report(self, path: Path) -> int:
+        """One line per kind of thing left out; the exit code it calls for (0 if nothing)."""
+        code = 0
+        if self.dropped:  # a damaged log (docs/logs.md): exit 1
+            total = sum(n for n, _ in self.dropped.values())
+            per = ", ".join(f"{t} {n} (first: {why})" for t, (n, why) in self.dropped.items())
+            records = f"{total} record{'' if total == 1 else 's'}"
+            code = max(code, _fail(f"{path}: dropped {records} that did not decode: {per}", 1))
+        if self.video_end:
+            code = max(code, _fail(f"{path}: {self.video_end}", 1))
+        if self.unreadable:  # bad input, as one unreadable image: exit 2
+            code = max(code, _fail(f"{path}: {self.unreadable} of {self.tried} files could not be read", 2))
+        return code
+
+
+def _camera_frames(path: Path, camera: str, skipped: Skipped) -> Iterator[tuple[str, int, Any]]:
     """(name, stamp ns, BGR image) of every frame of an image, folder, video or log."""
     import cv2
 
@@ -163,16 +202,25 @@ def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
         files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
         stems = Counter(f.stem for f in files)
         for k, f in enumerate(files):
+            skipped.tried += 1
+            try:
+                img = _read_image(f)
+            except InputError as exc:  # name it now, go on with the rest, count it at the end
+                _fail(str(exc))
+                skipped.unreadable += 1
+                continue
             # a.png and a.jpg both: keep the suffix, or their JSON rows and overlays would collide
-            yield (f.stem if stems[f.stem] == 1 else f.name), k, _read_image(f)
+            yield (f.stem if stems[f.stem] == 1 else f.name), k, img
     elif path.suffix.lower() in IMAGE_SUFFIXES:
         yield path.stem, 0, _read_image(path)
     elif path.suffix.lower() == ".mcap":
-        yield from _log_frames(path, camera)
+        yield from _log_frames(path, camera, skipped)
     else:
         cap = cv2.VideoCapture(str(path))
         if not cap.isOpened():
             raise InputError(f"{path}: not an image, folder, MCAP log or readable video")
+        # a cut-off video reads as a shorter good one; the container's count (0 if unknown) tells
+        total = cap.get(cv2.CAP_PROP_FRAME_COUNT)
         k = 0
         try:
             while True:
@@ -183,6 +231,8 @@ def _camera_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
                 k += 1
         finally:
             cap.release()
+        if k < total:
+            skipped.video_end = f"video ended after {k} of {int(total)} frames (truncated or damaged?)"
 
 
 def _read_image(path: Path) -> Any:
@@ -203,10 +253,10 @@ def _read_image(path: Path) -> Any:
     return img
 
 
-def _log_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
+def _log_frames(path: Path, camera: str, skipped: Skipped) -> Iterator[tuple[str, int, Any]]:
     from logs.reader import LogOpenError, LogReader
     from modules.detect_common.frame import frame_to_bgr
-    from topics.codec import decode
+    from topics.codec import DecodeError, decode
     from topics.messages import CameraFrame
 
     try:
@@ -220,7 +270,11 @@ def _log_frames(path: Path, camera: str) -> Iterator[tuple[str, int, Any]]:
             _raise_damage(path, reader)
             raise InputError(f"{path}: no frames of camera {camera or '(any)'!r}; the log has {topics}")
         for rec in reader.messages(keep=lambda t: t == want):
-            frame = decode(CameraFrame, rec.data)
+            try:
+                frame = decode(CameraFrame, rec.data)
+            except DecodeError as exc:  # one bad record: drop it, keep the good ones
+                skipped.drop(want, exc.reason)
+                continue
             yield f"{frame.camera_id}_{frame.sequence:06d}", frame.stamp, frame_to_bgr(frame)
         _raise_damage(path, reader)
 
@@ -231,14 +285,14 @@ def _raise_damage(path: Path, reader: Any) -> None:
         raise DamagedInput(f"{path}: damaged log, read up to the damage: {reader.damage}")
 
 
-def _lidar_frames(path: Path, lidar: str) -> Iterator[tuple[str, int, Any]]:
+def _lidar_frames(path: Path, lidar: str, skipped: Skipped) -> Iterator[tuple[str, int, Any]]:
     """(name, stamp, (scan, motion since the last scan)) of a log's LIDAR scans; the motion is
     dead-reckoned from the newest physical state (speed, yaw rate) before each scan."""
     if path.suffix.lower() != ".mcap":
         raise InputError(f"{path}: lidar_road reads MCAP logs (dex/lidar/{lidar}/scan and dex/vehicle/state)")
     from logs.reader import LogOpenError, LogReader
     from modules.lidar_road.core import motion_between
-    from topics.codec import decode
+    from topics.codec import DecodeError, decode
     from topics.messages import LidarScan, PhysicalState
 
     try:
@@ -253,10 +307,15 @@ def _lidar_frames(path: Path, lidar: str) -> Iterator[tuple[str, int, Any]]:
         state = None
         last = None
         for rec in reader.messages(keep=lambda t: t in (want, "dex/vehicle/state")):
-            if rec.topic == "dex/vehicle/state":
-                state = decode(PhysicalState, rec.data)
+            try:
+                msg = decode(PhysicalState if rec.topic == "dex/vehicle/state" else LidarScan, rec.data)
+            except DecodeError as exc:  # dropped: a bad state leaves the newest good one in use
+                skipped.drop(rec.topic, exc.reason)
                 continue
-            scan = decode(LidarScan, rec.data)
+            if isinstance(msg, PhysicalState):
+                state = msg
+                continue
+            scan = msg
             motion = None
             if state is not None and last is not None and scan.stamp > last:
                 motion = motion_between(state.speed, state.yaw_rate, (scan.stamp - last) * 1e-9)
