@@ -7,6 +7,7 @@ Pure: poses in (topics.messages.TruePose, placed by latitude/longitude), a `Scor
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
@@ -18,6 +19,7 @@ from topics.messages import TruePose
 
 VEHICLE_WIDTH = 2.0  # m, DEXTER
 SEARCH_BACK, SEARCH_AHEAD = 10.0, 40.0  # m around the last progress along the route
+OFF_ROUTE_M = 50.0  # median distance from the route beyond which a run is another course's
 
 
 @dataclass
@@ -83,14 +85,29 @@ def track_route(route: RoutePath, en: NDArray[np.float64], s0: float = 0.0) -> t
     return out_s, out_l
 
 
+def _pose_en(world: World, poses: Sequence[TruePose]) -> NDArray[np.float64]:
+    lat = np.array([p.latitude for p in poses])
+    lon = np.array([p.longitude for p in poses])
+    return world.frame.to_en(lat, lon).reshape(-1, 2)
+
+
+def median_route_distance(world: World, poses: Sequence[TruePose], most: int = 500) -> float:
+    """Median distance (m) from the poses to the nearest point of the true route: about the
+    lateral error for a run of this route, hundreds of metres or more for a run of another
+    course, whose scores would be meaningless. Up to `most` poses, evenly spread, are measured."""
+    en = _pose_en(world, poses[:: max(1, math.ceil(len(poses) / most))])
+    # Points 0.25 m apart (up to 15 m across a join between lanes): near enough to the line's
+    # distance to tell a run of this route from one tens of metres away.
+    pts = world.route.curve.points
+    return float(np.median([np.sqrt(((pts - q) ** 2).sum(axis=1).min()) for q in en]))
+
+
 def score_poses(world: World, poses: Sequence[TruePose], vehicle_width: float = VEHICLE_WIDTH) -> Score:
     """Score poses (any order; sorted by stamp) against the world's true route."""
     if not poses:
         raise ValueError("no poses to score (is dex/truth/pose in the log?)")
     poses = sorted(poses, key=lambda p: p.stamp)
-    lat = np.array([p.latitude for p in poses])
-    lon = np.array([p.longitude for p in poses])
-    en = world.frame.to_en(lat, lon).reshape(-1, 2)
+    en = _pose_en(world, poses)
     t = (np.array([p.stamp for p in poses], dtype=np.int64) - poses[0].stamp) / 1e9
     s, err = track_route(world.route, en, world.scenario.start.s)
     width = np.interp(s, world.route.curve.s, world.route.widths)

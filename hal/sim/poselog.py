@@ -11,6 +11,7 @@ caller, who says so (docs/logs.md "What can be lost").
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TypeVar
@@ -65,10 +66,7 @@ def read_true_poses(path: Path, topic: str = TRUTH_TOPIC,
     path = Path(path)
     _check_file(path)
     if path.suffix.lower() == ".json":
-        try:
-            return [TruePose.model_validate(d) for d in json.loads(path.read_text())]
-        except (ValueError, TypeError) as exc:
-            raise LogError(f"{path}: not a JSON list of TruePose objects ({str(exc).splitlines()[0]})") from None
+        return _finite(path, _json_poses(path))
     hurt: list[str] = []
     out, bad = _decoded(path, TruePose, lambda t: t == topic, hurt)
     if damage is not None:
@@ -77,7 +75,37 @@ def read_true_poses(path: Path, topic: str = TRUTH_TOPIC,
         why = [f"{bad} could not be decoded"] if bad else []
         why += [f"the file {d}" for d in hurt]
         raise LogError(f"{path}: no {topic} messages" + (f" ({'; '.join(why)})" if why else ""))
-    return out
+    return _finite(path, out)
+
+
+def _json_poses(path: Path) -> list[TruePose]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise LogError(f"{path}: not a JSON list of TruePose objects ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, list):  # iterating {} would give no poses, and an object its keys
+        kind = "an object" if isinstance(data, dict) else "a single value"
+        raise LogError(f"{path}: not a JSON list of TruePose objects (it holds {kind})")
+    if not data:
+        raise LogError(f"{path}: no poses (an empty list)")
+    try:
+        return [TruePose.model_validate(d) for d in data]
+    except (ValueError, TypeError) as exc:
+        raise LogError(f"{path}: not a JSON list of TruePose objects ({str(exc).splitlines()[0]})") from None
+
+
+def _finite(path: Path, poses: list[TruePose]) -> list[TruePose]:
+    """The poses, or LogError naming the first non-finite value: Python's json reads NaN and
+    Infinity, msgpack carries them, and one gives NaN scores (and invalid JSON out)."""
+    for i, pose in enumerate(poses):
+        for name, value in pose:
+            if isinstance(value, float) and not math.isfinite(value):
+                raise LogError(f"{path}: pose {i} (counting from 0): {name} is {value}, not a finite number")
+    return poses
 
 
 def _decoded(path: Path, model: type[M], wanted: Callable[[str], bool],
