@@ -85,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from modules.detect_common.context import ContextFileError, load_context
+    from modules.detect_common.ground import frame_size_problem
     from modules.lanegeom import CalibrationError, load_calibration
 
     entry = DETECTORS[args.detector]
@@ -119,6 +120,9 @@ def run(args: argparse.Namespace) -> int:
     code = 0
     try:
         for name, stamp, data in unique_names(frames):
+            if want == "camera" and (why := frame_size_problem(cal, data.shape[1], data.shape[0])):
+                skipped.misshapen(name, why)  # stretched onto the ground, it gives wrong lines
+                continue
             _one(args, core, cal, ctx, name, stamp, data)
             n += 1
             if args.limit and n >= args.limit:
@@ -174,6 +178,11 @@ class Skipped:
     unreadable: int = 0  # files of a folder
     tried: int = 0
     video_end: str = ""  # a video that ended before the frame count of its container
+    wrong_shape: tuple[int, str] = (0, "")  # frames whose shape is not the calibration's
+
+    def misshapen(self, name: str, why: str) -> None:
+        n, first = self.wrong_shape
+        self.wrong_shape = (n + 1, first or f"{name}: {why}")
 
     def drop(self, topic: str, reason: str) -> None:
         n, first = self.dropped.get(topic, (0, reason))
@@ -189,6 +198,10 @@ class Skipped:
             code = max(code, _fail(f"{path}: dropped {records} that did not decode: {per}", 1))
         if self.video_end:
             code = max(code, _fail(f"{path}: {self.video_end}", 1))
+        if self.wrong_shape[0]:  # bad input for this calibration: exit 2
+            n, first = self.wrong_shape
+            code = max(code, _fail(f"{path}: {n} frame{'' if n == 1 else 's'} left out, not of the "
+                                   f"calibration's shape (first: {first})", 2))
         if self.unreadable:  # bad input, as one unreadable image: exit 2
             code = max(code, _fail(f"{path}: {self.unreadable} of {self.tried} files could not be read", 2))
         return code
@@ -286,12 +299,13 @@ def _raise_damage(path: Path, reader: Any) -> None:
 
 
 def _lidar_frames(path: Path, lidar: str, skipped: Skipped) -> Iterator[tuple[str, int, Any]]:
-    """(name, stamp, (scan, motion since the last scan)) of a log's LIDAR scans; the motion is
-    dead-reckoned from the newest physical state (speed, yaw rate) before each scan."""
+    """(name, stamp, (scan, motion since the last scan, clear first)) of a log's LIDAR scans;
+    the motion is dead-reckoned from the newest physical state (speed, yaw rate) before each
+    scan, as the live node does (modules/lidar_road/core.py scan_step)."""
     if path.suffix.lower() != ".mcap":
         raise InputError(f"{path}: lidar_road reads MCAP logs (dex/lidar/{lidar}/scan and dex/vehicle/state)")
     from logs.reader import LogOpenError, LogReader
-    from modules.lidar_road.core import motion_between
+    from modules.lidar_road.core import scan_step
     from topics.codec import DecodeError, decode
     from topics.messages import LidarScan, PhysicalState
 
@@ -316,11 +330,11 @@ def _lidar_frames(path: Path, lidar: str, skipped: Skipped) -> Iterator[tuple[st
                 state = msg
                 continue
             scan = msg
-            motion = None
-            if state is not None and last is not None and scan.stamp > last:
-                motion = motion_between(state.speed, state.yaw_rate, (scan.stamp - last) * 1e-9)
+            # The live node's rule: a stamp that goes back or jumps clears the memory.
+            motion, restart = scan_step(last, scan.stamp,
+                                        None if state is None else (state.speed, state.yaw_rate))
             last = scan.stamp
-            yield f"{lidar}_{scan.scan_index:06d}", scan.stamp, (scan, motion)
+            yield f"{lidar}_{scan.scan_index:06d}", scan.stamp, (scan, motion, restart)
         _raise_damage(path, reader)
 
 
@@ -328,8 +342,11 @@ def _one(args: argparse.Namespace, core: Any, cal: Any, ctx: Any, name: str, sta
     import time
 
     t0 = time.perf_counter()
-    if isinstance(data, tuple):  # a LIDAR scan and the motion since the previous one
-        det = core.detect(data[0], cal, ctx, data[1])
+    if isinstance(data, tuple):  # a LIDAR scan, the motion since the previous one, a restart
+        scan, motion, restart = data
+        if restart:
+            core.clear()
+        det = core.detect(scan, cal, ctx, motion)
     else:
         det = core.detect(data, cal, ctx)
     ms = (time.perf_counter() - t0) * 1e3

@@ -177,6 +177,27 @@ def _clusters(pts: np.ndarray, gap: float) -> list[np.ndarray]:
     return [pts[idx] for idx in np.split(order, cuts)]
 
 
+#: A stamp that goes back, or jumps more than this, is no known motion (a device clock
+#: glitch, a gap): the accumulated memory starts again (dead-reckoning over such a jump once
+#: moved it by speed * 1.8e9 s).
+MAX_SCAN_GAP_S = 1.0
+
+
+def scan_step(last_stamp: int | None, stamp: int,
+              state: tuple[float, float] | None) -> tuple[PoseChange | None, bool]:
+    """The move since the last scan (None: none known) and whether to clear the memory first,
+    from the two scans' stamps (ns) and the newest (speed m/s, yaw rate deg/s), if any.
+
+    One rule for the live node and `dexlaunch detect` on a log, so both give the same lines.
+    """
+    if last_stamp is None:
+        return None, False
+    dt = (stamp - last_stamp) * 1e-9
+    if not 0.0 < dt <= MAX_SCAN_GAP_S:
+        return None, True
+    return (None if state is None else motion_between(state[0], state[1], dt)), False
+
+
 def motion_between(speed: float, yaw_rate_deg: float, dt: float) -> PoseChange:
     """The vehicle's pose change over dt at constant speed (m/s) and yaw rate (deg/s, clockwise):
     an arc in the old local frame (Appendix C)."""

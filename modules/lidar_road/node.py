@@ -10,12 +10,11 @@ from pydantic import Field
 
 from modules.lanegeom import LidarCalibration
 from modules.lanegeom.calibration_io import calibration_problems, load_calibration_as
-from modules.lidar_road.core import LidarRoad, LidarRoadParams, motion_between
+from modules.lidar_road.core import LidarRoad, LidarRoadParams, scan_step
 from topics.messages import LidarScan
 from topics.runtime import FiniteParams, Module
 
 #: Longest scan-to-scan time the vehicle's motion is integrated over (the LMS sends 75 scans/s).
-MAX_SCAN_GAP_S = 1.0
 
 
 class Params(FiniteParams):
@@ -45,16 +44,10 @@ class LidarRoadNode(Module):
 
     def on_scan(self, scan: LidarScan) -> None:
         st = self.vehicle.get()
-        motion = None
-        if self.last_stamp is not None:
-            dt = (scan.stamp - self.last_stamp) * 1e-9
-            if not 0.0 < dt <= MAX_SCAN_GAP_S:
-                # A stamp that goes back or jumps (a device clock glitch, a gap): the move since
-                # the last scan is unknown, and dead-reckoning over it moved the memory by
-                # speed * 1.8e9 s once. Start the accumulation again instead.
-                self.core.clear()
-            elif st is not None:
-                motion = motion_between(st.speed, st.yaw_rate, dt)
+        motion, restart = scan_step(self.last_stamp, scan.stamp,
+                                    None if st is None else (st.speed, st.yaw_rate))
+        if restart:
+            self.core.clear()
         self.last_stamp = scan.stamp
         self.last_scan_stamp = scan.stamp
         self.core.add(scan, self.cal, motion)

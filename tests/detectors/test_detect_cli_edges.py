@@ -73,10 +73,12 @@ def test_rake_edge_core_on_tiny_images_finds_no_lines() -> None:
 
 
 def test_tiny_image_gives_zero_lines_on_the_command_line(tmp_path: Path) -> None:
-    one = tmp_path / "one.png"
-    cv2.imwrite(str(one), np.zeros((1, 1, 3), np.uint8))
-    r = detect("rake_edge", one, "--calibration", LANEGEOM_YAML)
-    assert r.returncode == 0 and "one: 0 lines" in r.stdout, r.stderr
+    # 16x9 px: the calibration's aspect (1280x720), scaled down as far as it goes. (A 1x1
+    # image is of another shape, and left out: tests/detectors/test_detect_cli_qa.py.)
+    tiny = tmp_path / "tiny.png"
+    cv2.imwrite(str(tiny), np.zeros((9, 16, 3), np.uint8))
+    r = detect("rake_edge", tiny, "--calibration", LANEGEOM_YAML)
+    assert r.returncode == 0 and "tiny: 0 lines" in r.stdout, r.stderr
 
 
 def test_truncated_jpeg_is_refused_like_a_truncated_png(tmp_path: Path) -> None:

@@ -177,3 +177,66 @@ def test_a_truncated_video_says_how_far_it_got_and_exits_1(tmp_path: Path) -> No
     assert 0 < k < 6, r.stdout
     assert (f"dexlaunch detect: {cut}: video ended after {k} of 6 frames (truncated or damaged?)"
             in r.stderr.splitlines()), r.stderr
+
+
+def test_a_lidar_stamp_that_jumps_starts_the_memory_again_as_the_live_node_does(
+        tmp_path: Path, lidar_cal_file: Path) -> None:
+    # Before, the command dead-reckoned over any gap (and kept old points unmoved when a stamp
+    # went back) where the live node clears its memory: a log and the live run differed.
+    from logs.mcapfile import McapLogWriter
+    from modules.detect_common.drive import scene_lidar
+    from modules.detect_common.synthetic import lidar_scan, road_lidar
+    from modules.lidar_road.core import scan_step
+    from topics.codec import encode
+    from topics.messages import PhysicalState
+
+    assert scan_step(None, 5, (8.0, 0.0)) == (None, False)
+    assert scan_step(10, 5, (8.0, 0.0)) == (None, True)  # back in time
+    assert scan_step(0, 2_000_000_000, (8.0, 0.0)) == (None, True)  # a 2 s gap
+    motion, restart = scan_step(0, 13_333_333, (8.0, 0.0))
+    assert not restart and motion is not None and abs(motion.dy - 8.0 / 75) < 1e-3
+
+    lid = road_lidar()
+    rng = np.random.default_rng(0)
+    scans = [lidar_scan(scene_lidar("nqe_curbs"), lid, rng, stamp=1) for _ in range(30)]
+    # The last scan comes 1.5 s after the one before (a gap): over it, the command moved the
+    # memory by dead-reckoning (12 m at 8 m/s) and fitted it with the new scan.
+    stamps = [1_000_000_000 + k * 13_333_333 for k in range(29)] + [2_900_000_000]
+
+    def log(path: Path, pairs: list[tuple[object, int]]) -> Path:
+        w = McapLogWriter(str(path), chunk_bytes=16 * 1024)
+        ch_s = w.channel("dex/lidar/road/scan", "dex.LidarScan")
+        ch_v = w.channel("dex/vehicle/state", PhysicalState.SCHEMA)
+        for k, (scan, t) in enumerate(pairs):
+            w.write(ch_v, t, t, encode(PhysicalState(stamp=t, latitude=41.5, longitude=-81.6,
+                                                     heading=0, speed=8.0)))
+            w.write(ch_s, t, t, encode(scan.model_copy(update={"stamp": t, "scan_index": k})))
+        w.close()
+        return path
+
+    pairs = list(zip(scans, stamps, strict=True))
+    jumped = detect("lidar_road", log(tmp_path / "jump.mcap", pairs), "--calibration",
+                    lidar_cal_file, "--json")
+    alone = detect("lidar_road", log(tmp_path / "alone.mcap", pairs[-1:]), "--calibration",
+                   lidar_cal_file, "--json")
+    no_traceback(jumped, 0)
+    no_traceback(alone, 0)
+    last = json.loads(jumped.stdout.splitlines()[-1])["fits"]
+    fresh = json.loads(alone.stdout.splitlines()[-1])["fits"]
+    assert last == fresh  # after the gap, only that scan: the memory started again
+
+
+def test_a_frame_of_another_shape_than_the_calibration_is_left_out(tmp_path: Path) -> None:
+    # Before, a 3x3000 noise image gave two "lines" against a 1280x720 calibration. A frame of
+    # the same aspect (a half-size image) is mapped by scale and detected.
+    tall = tmp_path / "tall.png"
+    cv2.imwrite(str(tall), np.random.default_rng(0).integers(0, 256, (3000, 3, 3), np.uint8))
+    r = detect("color_roadbed", tall, "--calibration", LANEGEOM_YAML)
+    no_traceback(r, 2)
+    assert "1 frame left out, not of the calibration's shape" in r.stderr and "3x3000" in r.stderr
+    assert r.stdout == ""
+    half = tmp_path / "half.png"
+    cv2.imwrite(str(half), cv2.imread(str(IMAGES / "test1.jpg"))[::2, ::2])
+    r = detect("rake_edge", half, "--calibration", LANEGEOM_YAML)
+    no_traceback(r, 0)
+    assert r.stdout.startswith("half: ") and " 0 lines" not in r.stdout
