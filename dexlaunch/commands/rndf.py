@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
+from typing import TextIO
 
 from dexlaunch.commands._args import number
 
@@ -60,11 +62,29 @@ def _fail(message: str) -> int:
     return 2
 
 
-def _load(path: Path):  # -> Rndf, or an int exit code
+class Progress:
+    """Prints `FILE: 45% read (4 s)` on stderr while a big RNDF is parsed: a 33 MB file takes
+    seconds, and silence looks like a hang. Quiet for a parse shorter than `after` seconds,
+    then one line every `every` seconds."""
+
+    def __init__(self, path: Path, stream: TextIO | None = None, after: float = 2.0, every: float = 2.0) -> None:
+        self.path, self.stream, self.after, self.every = path, stream, after, every
+        self.start = time.monotonic()
+        self.shown = -float("inf")  # when the last line was printed
+
+    def __call__(self, fraction: float) -> None:
+        now = time.monotonic()
+        if now - self.start >= self.after and now - self.shown >= self.every:
+            self.shown = now
+            print(f"{self.path}: {fraction:.0%} read ({now - self.start:.0f} s)",
+                  file=self.stream or sys.stderr, flush=True)
+
+
+def _load(path: Path, progress: Progress | None = None):  # -> Rndf, or an int exit code
     from modules.roadnet import RouteFileError, load_rndf
 
     try:
-        return load_rndf(path)
+        return load_rndf(path, progress or Progress(path))
     except OSError as exc:
         return _fail(f"{path}: cannot read: {exc.strerror or exc}")
     except RouteFileError as exc:
@@ -129,7 +149,7 @@ def _info_mdf(args: argparse.Namespace) -> int:
 
 
 def _draw(args: argparse.Namespace) -> int:
-    from dexlaunch.commands._outputs import OutputError, check_output_file
+    from dexlaunch.commands._outputs import OutputError, check_output_file, write_image
 
     if args.output.suffix.lower() != ".png":
         return _fail(f"-o {args.output}: the output must be a .png file")
@@ -140,17 +160,18 @@ def _draw(args: argparse.Namespace) -> int:
     rndf = _load(args.file)
     if isinstance(rndf, int):
         return rndf
-    import cv2
-
-    from modules.roadnet import RoadGraph
+    from modules.roadnet import RoadGraph, RouteFileError
     from modules.roadnet.draw import draw_graph
 
-    img = draw_graph(RoadGraph(rndf), width=args.width, labels=not args.no_labels)
     try:
-        ok = cv2.imwrite(str(args.output), img)
-    except cv2.error as exc:
-        return _fail(f"{args.output}: cannot write: {exc}")
-    if not ok:
-        return _fail(f"{args.output}: cannot write (does the folder exist?)")
+        graph = RoadGraph(rndf)  # refuses a course too wide for a plane map
+    except RouteFileError as exc:
+        return _fail(f"{args.file}: {len(exc.errors)} error(s)\n{exc.report()}")
+    img = draw_graph(graph, width=args.width, labels=not args.no_labels)
+    try:
+        write_image(args.output, img, "-o")
+    except OutputError as exc:  # the path was checked: this is a failure (disk full...), not bad input
+        print(exc, file=sys.stderr)
+        return 1
     print(f"wrote {args.output} ({img.shape[1]}x{img.shape[0]})")
     return 0

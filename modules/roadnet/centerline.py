@@ -15,11 +15,16 @@ from numpy.typing import ArrayLike, NDArray
 
 #: Evaluation density of the dense curve, points per metre of chord (at least 8 per span).
 _DENSITY = 4.0
+#: Most points of one lane's dense curve beyond the 8 per span: 4 per metre for a lane up to
+#: 50 km; a longer one is evaluated more coarsely, so far-apart waypoints cannot exhaust memory.
+MAX_LANE_POINTS = 200_000
 
 
 def catmull_rom(points: ArrayLike, density: float = _DENSITY) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
     """Dense centripetal Catmull-Rom curve through (N, 2) `points`, and the index in it of
     each input point (so a lane that crosses itself still knows where its waypoints are).
+    `density` points per metre of chord, fewer if the lane would have more than
+    `MAX_LANE_POINTS` (plus the 8 per span every span keeps).
 
     The ends are extended by reflection (p[-1] = 2 p[0] - p[1]), so a lane starts and ends
     along the direction of its first and last chords. Repeated points share one index.
@@ -33,11 +38,13 @@ def catmull_rom(points: ArrayLike, density: float = _DENSITY) -> tuple[NDArray[n
     if len(q) == 1:
         return q.copy(), np.zeros(len(p), dtype=np.intp)
     ext = np.vstack([2 * q[0] - q[1], q, 2 * q[-1] - q[-2]])
+    chords = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    density = min(density, MAX_LANE_POINTS / max(float(chords.sum()), 1e-9))
     out = [q[:1]]
     knots = [0]
     for i in range(1, len(ext) - 2):
         p0, p1, p2, p3 = ext[i - 1], ext[i], ext[i + 1], ext[i + 2]
-        n = max(8, int(np.ceil(np.linalg.norm(p2 - p1) * density)))
+        n = max(8, int(np.ceil(chords[i - 1] * density)))
         # With only two points the reflected ends make the span a straight segment.
         out.append(_span(p0, p1, p2, p3, n)[1:])
         knots.append(knots[-1] + n)

@@ -13,11 +13,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from modules.roadnet.centerline import Polyline, Projection, catmull_rom
+from modules.roadnet.errors import Issue, RndfError
 from modules.roadnet.ltp import LocalTangentPlane
-from modules.roadnet.model import Exit, Lane, LaneId, Rndf, Wid
+from modules.roadnet.model import Exit, Lane, LaneId, Rndf, Waypoint, Wid
 
 #: Lane width used when the RNDF gives none (DARPA's 12 ft default), m.
 DEFAULT_LANE_WIDTH_M = 12 * 0.3048
+
+#: Farthest a point may be from the map's reference, m. An Urban Challenge course is a few km
+#: across; a plane map of a wider area is distorted, and 90 degrees away it breaks down.
+MAX_MAP_RADIUS_M = 200_000.0
 
 
 @dataclass(frozen=True)
@@ -67,7 +72,10 @@ class Successor:
 
 
 class RoadGraph:
-    """Lanes of an RNDF in one local tangent plane, with their exits."""
+    """Lanes of an RNDF in one local tangent plane, with their exits.
+
+    Raises RndfError if a point is more than `MAX_MAP_RADIUS_M` from the reference.
+    """
 
     def __init__(self, rndf: Rndf, origin: tuple[float, float] | None = None) -> None:
         self.rndf = rndf
@@ -77,6 +85,7 @@ class RoadGraph:
             lons = [p.lon for p in points.values()] or [0.0]
             origin = (float(np.mean(lats)), float(np.mean(lons)))
         self.frame = LocalTangentPlane(*origin)
+        self._check_extent(points)
         self.lanes: dict[LaneId, LaneGeometry] = {}
         for lane in rndf.lanes:
             if not lane.waypoints:
@@ -91,6 +100,21 @@ class RoadGraph:
         for e in rndf.exits:
             if e.start.lane in self._out:
                 self._out[e.start.lane].append(self._successor(e))
+
+    def _check_extent(self, points: dict[Wid, Waypoint]) -> None:
+        """RndfError at the first point too far from the reference for a plane map."""
+        if not points:
+            return
+        pts = list(points.values())
+        dist = self.frame.distance_m([p.lat for p in pts], [p.lon for p in pts])
+        far = np.flatnonzero(dist > MAX_MAP_RADIUS_M)
+        if len(far):
+            i = min(far, key=lambda k: pts[k].line)
+            p, f = pts[i], self.frame
+            raise RndfError([Issue(self.rndf.path, p.line, f"{p.id} {p.lat} {p.lon}",
+                                   f"waypoint {p.id} is {dist[i] / 1000:.0f} km from the map's centre "
+                                   f"({f.lat0:.6f}, {f.lon0:.6f}); a map holds points within "
+                                   f"{MAX_MAP_RADIUS_M / 1000:.0f} km of it ({len(far)} point(s) farther)")])
 
     def _successor(self, e: Exit) -> Successor:
         s_from = self.lanes[e.start.lane].s_of(e.start)

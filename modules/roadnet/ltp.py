@@ -16,6 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from modules.lanegeom.frames import LocalFrame
 
+_EARTH_RADIUS_M = 6_371_008.8  # mean radius (IUGG); plenty for a "too far" check
+
 
 @dataclass(frozen=True)
 class LocalTangentPlane:
@@ -40,3 +42,15 @@ class LocalTangentPlane:
         e, n = np.broadcast_arrays(np.asarray(east, float), np.asarray(north, float))
         lat, lon = self._frame.to_world(np.stack([e.ravel(), n.ravel()], axis=1))
         return lat.reshape(e.shape), lon.reshape(e.shape)
+
+    def distance_m(self, lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
+        """Great-circle distance (m, mean-radius sphere) of points from the reference point.
+
+        The plane only holds points near the reference: the slide along the normal grows
+        without bound towards 90 degrees away, and beyond that it folds back (the antipode
+        lands on the reference), so callers check this before trusting `to_en`.
+        """
+        la, lo = np.radians(np.asarray(lat, float)), np.radians(np.asarray(lon, float))
+        la0, lo0 = np.radians(self.lat0), np.radians(self.lon0)
+        h = np.sin((la - la0) / 2) ** 2 + np.cos(la) * np.cos(la0) * np.sin((lo - lo0) / 2) ** 2
+        return 2 * _EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(h, 0.0, 1.0)))

@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 
 from modules.roadnet.errors import IssueLog, MdfError
-from modules.roadnet.lexer import Line, lines
+from modules.roadnet.lexer import Line, is_decimal, is_whole, last_line, lines
 from modules.roadnet.model import Mdf, Rndf, SpeedLimit
 
 _HEADER = ("MDF_name", "RNDF", "format_version", "creation_date")
@@ -23,7 +23,7 @@ class _MdfParser:
         self.lines = list(lines(text, self.log))
         self.pos = 0
         self.mdf = Mdf(path=str(path), name="", rndf_name="")
-        self.last_line = text.count("\n") + 1
+        self.last_line = last_line(text)
 
     def _next(self) -> Line | None:
         line = self.lines[self.pos] if self.pos < len(self.lines) else None
@@ -31,11 +31,15 @@ class _MdfParser:
         return line
 
     def _number(self, line: Line, token: str, what: str, integer: bool) -> float | None:
-        try:
-            value = int(token) if integer else float(token)
-        except ValueError:
-            self.log.error(line.number, line.text, f"{what} must be a {'whole ' if integer else ''}number, not {token!r}")
+        # ASCII only, as in the RNDF: int() and float() would take `1_0`, `+3`, full-width digits.
+        if not (is_whole(token) if integer else is_decimal(token)):
+            if not integer and token.lower().lstrip("+-") in ("inf", "infinity", "nan"):
+                self.log.error(line.number, line.text, f"{what} must be finite, not {token!r}")
+            else:
+                self.log.error(line.number, line.text,
+                               f"{what} must be a {'whole ' if integer else ''}number, not {token!r}")
             return None
+        value = int(token) if integer else float(token)
         if not math.isfinite(value):
             self.log.error(line.number, line.text, f"{what} must be finite, not {token!r}")
             return None
@@ -83,6 +87,11 @@ class _MdfParser:
         while (line := self._next()) is not None and line.keyword in _HEADER:
             if len(line.tokens) != 2:
                 self.log.error(line.number, line.text, f"{line.keyword} takes one value")
+                continue
+            if (first := mdf.header_lines.get(line.keyword)) is not None:
+                # Which of the two was meant is a guess (a copy-paste of two missions?): refuse,
+                # in the words of the RNDF header's check.
+                self.log.error(line.number, line.text, f"{line.keyword} repeated (first on line {first})")
                 continue
             value = line.tokens[1]
             mdf.header_lines[line.keyword] = line.number

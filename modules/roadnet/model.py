@@ -41,7 +41,7 @@ class LaneId(NamedTuple):
         return f"{self.a}.{self.b}"
 
 
-@dataclass
+@dataclass(slots=True)  # slots: a big RNDF has a million of these
 class Waypoint:
     id: Wid
     lat: float

@@ -14,7 +14,16 @@ from pathlib import Path
 from typing import TypeVar
 
 from modules.roadnet.errors import IssueLog, RndfError
-from modules.roadnet.lexer import Line, is_lane_id, is_wid, lines
+from modules.roadnet.lexer import (
+    Line,
+    Progress,
+    is_decimal,
+    is_lane_id,
+    is_whole,
+    is_wid,
+    last_line,
+    lines,
+)
 from modules.roadnet.model import (
     Checkpoint,
     Exit,
@@ -57,21 +66,23 @@ def _args(line: Line, n: int) -> tuple[str, ...]:
 
 
 def _int(token: str, what: str) -> int:
-    try:
-        value = int(token)
-    except ValueError:
-        raise _Bad(f"{what} must be a whole number, not {token!r}") from None
+    """Ids and counts: ASCII digits (int() would also take `1_0`, `+3` and full-width digits)."""
+    if not is_whole(token):
+        raise _Bad(f"{what} must be a whole number, not {token!r}")
+    value = int(token)
     if value < 0:
         raise _Bad(f"{what} must not be negative, not {value}")
     return value
 
 
 def _float(token: str, what: str) -> float:
-    try:
-        value = float(token)
-    except ValueError:
-        raise _Bad(f"{what} must be a number, not {token!r}") from None
-    if not math.isfinite(value):
+    """Latitudes, longitudes and widths: a plain ASCII decimal (float() would take `2_9.4`)."""
+    if not is_decimal(token):
+        if token.lower().lstrip("+-") in ("inf", "infinity", "nan"):
+            raise _Bad(f"{what} must be finite, not {token!r}")
+        raise _Bad(f"{what} must be a number, not {token!r}")
+    value = float(token)
+    if not math.isfinite(value):  # 1e999
         raise _Bad(f"{what} must be finite, not {token!r}")
     return value
 
@@ -87,7 +98,7 @@ def _width(token: str, what: str) -> float:
 def _wid(token: str) -> Wid:
     if not is_wid(token):
         raise _Bad(f"{token!r} is not a waypoint id x.y.z")
-    a, b, c = (int(t) for t in token.split("."))
+    a, b, c = map(int, token.split("."))
     return Wid(a, b, c)
 
 
@@ -125,15 +136,20 @@ _TOP = {"segment", "zone", "end_file"}
 
 
 class _Parser:
-    def __init__(self, text: str, path: str) -> None:
+    def __init__(self, text: str, path: str, progress: Progress | None = None) -> None:
         self.log = IssueLog(path)
-        self.lines = list(lines(text, self.log))
-        self.pos = 0
-        self.last_line = text.count("\n") + 1
+        # Lines are read as the parser needs them, one ahead, not all first: a million-waypoint
+        # file would otherwise hold every line as an object on top of the parsed model.
+        self.lines = lines(text, self.log, progress)
+        self.ahead: Line | None = next(self.lines, None)
+        self.last_line = last_line(text)
 
     # -- cursor ---------------------------------------------------------------------------
     def _peek(self) -> Line | None:
-        return self.lines[self.pos] if self.pos < len(self.lines) else None
+        return self.ahead
+
+    def _advance(self) -> None:
+        self.ahead = next(self.lines, None)
 
     def _run(self, line: Line, fn: Handler) -> None:
         try:
@@ -153,17 +169,17 @@ class _Parser:
         while (line := self._peek()) is not None:
             kw = line.keyword
             if kw == end:
-                self.pos += 1
+                self._advance()
                 if len(line.tokens) > 1:
                     self.log.error(line.number, line.text, f"{end} takes no values")
                 return line.number
             if kw in outer:
                 self.log.error(line.number, line.text, f"{what} is not closed by {end} before this line")
                 return 0
-            self.pos += 1
+            self._advance()
             if kw in handlers:
                 self._run(line, handlers[kw])
-            elif point is not None and is_wid(kw):
+            elif point is not None and kw[:1].isdigit():  # meant as a point: say why it is not one
                 self._run(line, point)
             else:
                 self.log.error(line.number, line.text, f"unexpected line in {what}")
@@ -181,7 +197,7 @@ class _Parser:
         """Report a block whose id is unreadable once, and skip its body quietly."""
         self.log.error(line.number, line.text, reason)
         while (nxt := self._peek()) is not None and nxt.keyword not in outer:
-            self.pos += 1
+            self._advance()
             if nxt.keyword == end:
                 return
 
@@ -223,6 +239,8 @@ class _Parser:
                 self.log.error(1, "", f"the file has no {key} line")
         if end_line and (extra := self._peek()) is not None:
             self.log.error(extra.number, extra.text, "text after end_file")
+        for _ in self.lines:  # read to the end: comment errors there, and progress reaches 100 %
+            pass
         rndf.header_lines = seen
         validate(rndf, self.log)
         rndf.warnings = self.log.warnings
@@ -383,16 +401,20 @@ class _Parser:
         return spot
 
 
-def parse_rndf(text: str, path: str | Path = "<string>") -> Rndf:
-    """Parse RNDF text; raises RndfError listing every error found."""
-    parser = _Parser(text, str(path))
+def parse_rndf(text: str, path: str | Path = "<string>", progress: Progress | None = None) -> Rndf:
+    """Parse RNDF text; raises RndfError listing every error found.
+
+    `progress(fraction)`, if given, is called every few thousand lines with the fraction of
+    the text read (the caller decides whether and when to show it).
+    """
+    parser = _Parser(text, str(path), progress)
     rndf = parser.parse()
     if parser.log.errors:
         raise RndfError(sorted(parser.log.errors, key=lambda e: e.line))
     return rndf
 
 
-def load_rndf(path: str | Path) -> Rndf:
-    """Read and parse an RNDF file (any of LF/CRLF, latin-1 tolerant)."""
+def load_rndf(path: str | Path, progress: Progress | None = None) -> Rndf:
+    """Read and parse an RNDF file (any of LF/CRLF, latin-1 tolerant); `progress` as `parse_rndf`."""
     p = Path(path)
-    return parse_rndf(p.read_bytes().decode("utf-8", errors="replace"), p)
+    return parse_rndf(p.read_bytes().decode("utf-8", errors="replace"), p, progress)
