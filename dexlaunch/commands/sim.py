@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+import time
 from pathlib import Path
+from typing import TextIO
 
 from dexlaunch.commands._args import fail, number
 
-MAX_DURATION_S = 3600.0  # s; lockstep drives 80 s in about 1 s, so an hour is under a minute
+# s; lockstep drives 80 s in about 1 s, so an hour is about a minute. The same cap as a
+# scenario's `duration:` (hal.sim.scenario.MAX_DURATION_S, not imported: --help stays fast).
+MAX_DURATION_S = 3600.0
 
 HELP = """\
 The simulated world of a scenario (hal.sim; docs/sim.md), without a bus.
@@ -57,6 +63,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     c.set_defaults(func=_calibrations)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+
+class Progress:
+    """`sim run`'s progress on stderr, at most every `every_s` s of wall time (a live line on a
+    terminal), so a long run is not taken for a hung one; a run shorter than that says nothing."""
+
+    def __init__(self, stream: TextIO = sys.stderr, every_s: float = 3.0) -> None:
+        self.stream, self.every_s = stream, every_s
+        self._next = time.monotonic() + every_s
+        self._shown = False
+
+    def __call__(self, t: float, total: float) -> None:
+        now = time.monotonic()
+        done = t >= total
+        if (done and not self._shown) or (not done and now < self._next):
+            return
+        self._next, self._shown = now + self.every_s, True
+        text = f"sim run: {t:.0f}/{total:.0f} s simulated"
+        if self.stream.isatty():
+            self.stream.write(f"\r{text}" + ("\n" if done else ""))
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
 
 
 def _outputs_ok(check) -> int | None:  # None if the outputs can be written, else the exit code
@@ -117,15 +146,24 @@ def _run(args: argparse.Namespace) -> int:
     from hal.sim.poselog import TRUTH_TOPIC, write_json, write_mcap
     from hal.sim.runner import run_lockstep
 
-    result = run_lockstep(world, args.follow, args.duration)
+    result = run_lockstep(world, args.follow, args.duration, progress=Progress())
     try:  # scored before anything is written: a run that cannot be scored leaves no file
         score = score_poses(world, result.poses)
     except ValueError as exc:
         return fail(f"{args.scenario}: the run cannot be scored: {exc}", 1)
-    if args.output.suffix.lower() == ".json":
-        write_json(args.output, result.poses)
-    else:
-        write_mcap(args.output, {TRUTH_TOPIC: result.poses, "dex/vehicle/state": result.states})
+    # Written beside the output and renamed at the end: a failed or interrupted write leaves the
+    # previous run file whole (a symlink at -o is replaced, not written through).
+    tmp = args.output.with_name(f".{args.output.name}.{os.getpid()}.partial")
+    try:
+        if args.output.suffix.lower() == ".json":
+            write_json(tmp, result.poses)
+        else:
+            write_mcap(tmp, {TRUTH_TOPIC: result.poses, "dex/vehicle/state": result.states})
+        os.replace(tmp, args.output)
+    except OSError as exc:
+        return fail(f"-o {args.output}: cannot write the run: {exc.strerror or exc}", 1)
+    finally:
+        tmp.unlink(missing_ok=True)
     if args.plot:
         try:
             write_image(args.plot, plot_score(score, f"{world.scenario.name} follow {args.follow}"), "--plot")
@@ -143,6 +181,7 @@ def _preview(args: argparse.Namespace) -> int:
     world = _load(args.scenario)
     if isinstance(world, int):
         return world
+    from hal.sim.ground_cache import GroundCacheError
     from hal.sim.preview import render_preview
 
     length = world.route.curve.length
@@ -152,6 +191,8 @@ def _preview(args: argparse.Namespace) -> int:
         img = render_preview(world, args.at, args.camera)
     except KeyError as exc:
         return fail(str(exc.args[0]))
+    except GroundCacheError as exc:
+        return fail(str(exc), 1)
     try:
         write_image(args.output, img, "-o")
     except OutputError as exc:
@@ -168,14 +209,15 @@ def _ground(args: argparse.Namespace) -> int:
     world = _load(args.scenario)
     if isinstance(world, int):
         return world
-    import time
-
     import cv2
 
-    from hal.sim.ground_cache import cache_dir, cache_key, load_ground
+    from hal.sim.ground_cache import GroundCacheError, cache_dir, cache_key, load_ground
 
     t0 = time.perf_counter()
-    g = load_ground(world)
+    try:
+        g = load_ground(world)
+    except GroundCacheError as exc:
+        return fail(str(exc), 1)
     print(f"{cache_dir() / cache_key(world)}: {g.geometry.width}x{g.geometry.height} cells of "
           f"{g.geometry.res * 100:.1f} cm in {time.perf_counter() - t0:.1f} s")
     if args.output:

@@ -38,13 +38,14 @@ def pieces_from_lanes(graph: RoadGraph, lanes: list[str]) -> list[Piece]:
         s_out = geo.length
         if k + 1 < len(ids):
             nxt = [x for x in graph.successors(lid, s_in) if x.lane == ids[k + 1]]
-            if nxt:
-                s_out = nxt[0].s_from
-                out.append(Piece(lid, s_in, s_out))
-                s_in = nxt[0].s_to
-                continue
+            if not nxt:  # the car cannot drive from one to the other: no jump across the map
+                raise ValueError(f"lane {lid} has no exit onto lane {ids[k + 1]} (beyond {s_in:.1f} m "
+                                 f"along {lid}); consecutive route lanes must be joined by an exit")
+            s_out = nxt[0].s_from
+            out.append(Piece(lid, s_in, s_out))
+            s_in = nxt[0].s_to
+            continue
         out.append(Piece(lid, s_in, s_out))
-        s_in = 0.0
     return out
 
 
@@ -53,6 +54,11 @@ def pieces_from_mdf(graph: RoadGraph, mdf_path: str) -> list[Piece]:
     mdf = load_mdf(mdf_path)
     where: dict[int, Wid] = {c.number: c.waypoint for lane in graph.rndf.lanes for c in lane.checkpoints}
     missing = [n for n in mdf.checkpoints if n not in where]
+    zoned = {c.number: c.waypoint for z in graph.rndf.zones for spot in z.spots for c in spot.checkpoints}
+    if missing and missing[0] in zoned:
+        n = missing[0]
+        raise ValueError(f"{mdf_path}: checkpoint {n} is in zone {zoned[n].a} (spot {zoned[n].lane}); "
+                         "zone checkpoints are not supported in simulated routes (only lane checkpoints)")
     if missing:
         raise ValueError(f"{mdf_path}: checkpoint {missing[0]} is not in {graph.rndf.path}")
     stops = [(where[n].lane, graph.lanes[where[n].lane].s_of(where[n])) for n in mdf.checkpoints]

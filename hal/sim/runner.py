@@ -10,6 +10,7 @@ with the same GPS, so in truth it follows the trail shifted by the GPS error
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,8 +33,10 @@ class RunResult:
     states: list[PhysicalState] = field(default_factory=list)
 
 
-def run_lockstep(world: World, follow: str = "map", duration: float | None = None) -> RunResult:
-    """Drive the route for the scenario's duration; `follow` is `map` or `truth`."""
+def run_lockstep(world: World, follow: str = "map", duration: float | None = None,
+                 progress: Callable[[float, float], None] | None = None) -> RunResult:
+    """Drive the route for the scenario's duration; `follow` is `map` or `truth`. `progress` is
+    called with (simulated s, total s) at every step (an hour takes minutes on a loaded machine)."""
     if follow not in ("map", "truth"):
         raise ValueError(f"follow must be 'map' or 'truth', got {follow!r}")
     sc = world.scenario
@@ -48,6 +51,8 @@ def run_lockstep(world: World, follow: str = "map", duration: float | None = Non
     steps = int(round((duration or sc.duration) * CRUMB_HZ))
     for k in range(steps + 1):
         t = k / CRUMB_HZ
+        if progress is not None:
+            progress(t, steps / CRUMB_HZ)
         stamp = T0_NS + int(round(t * 1e9))
         state = core.physical_state(stamp)
         believed = world.frame.to_en(state.latitude, state.longitude).reshape(2)

@@ -19,7 +19,7 @@ from hal.sim.presets import Preset, preset
 from hal.sim.route import Piece, pieces_from_lanes, pieces_from_mdf
 from hal.sim.scenario import Scenario
 from hal.vehicle.convert import wrap_heading
-from modules.roadnet import LaneId, RoadGraph, load_rndf
+from modules.roadnet import LaneId, RoadGraph, RouteFileError, load_rndf
 from modules.roadnet.centerline import Polyline
 
 SPACING = 0.25  # m between centreline points
@@ -87,6 +87,7 @@ class World:
         rndf_path = scenario.resolve(scenario.rndf)
         self.graph = RoadGraph(load_rndf(rndf_path))
         self.frame = self.graph.frame
+        self._check_rndf()
         warp = true_warp(scenario.true_warp, scenario.seeds.world + 101)
         self.lanes: dict[LaneId, TrueLane] = {}
         raw = {lid: g.curve.resample(SPACING) for lid, g in self.graph.lanes.items()}
@@ -99,14 +100,38 @@ class World:
             self.lanes[lid] = TrueLane(lid, pre, true_pts, widths)
         self._classify_edges()
         self.pieces = self._pieces()
+        route_key = ("route", "mdf") if scenario.route.mdf else ("route", "lanes")
+        if sum(p.s1 - p.s0 for p in self.pieces) < 1.0:  # one checkpoint, or the same one twice
+            raise scenario.error(route_key, f"{'.'.join(route_key)}: the route is 0 m long; give two "
+                                 "different checkpoints or lanes to drive between")
         first = self.graph.lanes[self.pieces[0].lane].curve.at(self.pieces[0].s0)
         self.map_distortion = MapDistortion(scenario.map_error, (float(first[0]), float(first[1])),
                                             scenario.seeds.world + 202)
         self.route = self._route_on(lambda lid: self.lanes[lid].points, true_widths=True)
         self.map_route = self._route_on(lambda lid: self.map_distortion.apply(raw[lid]), true_widths=False)
         self._segments()
+        length = self.route.curve.length
+        if scenario.start.s > length:  # start_pose would clip it to the end: say so instead
+            raise scenario.error(("start", "s"), f"start.s: {scenario.start.s:g} m is beyond the end of the "
+                                 f"route; give 0 to {length:.1f} m")
 
     # --- construction -------------------------------------------------------------------------
+
+    def _check_rndf(self) -> None:
+        """Refuse what the simulator cannot draw, at the scenario's `rndf:` line."""
+        sc, path = self.scenario, self.graph.rndf.path
+        if not self.graph.lanes:
+            raise sc.error(("rndf",), f"rndf: {path} has no lanes")
+        for lid, g in self.graph.lanes.items():
+            n = len(g.lane.waypoints)
+            if n < 2 or g.length < 2 * SPACING:  # no direction: normals and edges are undefined
+                raise sc.error(("rndf",), f"rndf: lane {lid} of {path} has {n} waypoint{'s' * (n != 1)} over "
+                               f"{g.length:.1f} m; the simulator needs every lane to have two distinct waypoints")
+        segments = sorted({lid.a for lid in self.graph.lanes})
+        for seg in sc.segment_presets:
+            if seg not in segments:
+                raise sc.error(("segment_presets", seg), f"segment_presets: segment {seg} is not in {path}; "
+                               f"segments: {', '.join(map(str, segments))}")
 
     def _side_by_side(self, raw: dict[LaneId, NDArray[np.float64]]) -> dict[LaneId, NDArray[np.float64]]:
         """Lanes of a segment that run beside its first lane, rebuilt at one lane width apart."""
@@ -149,10 +174,15 @@ class World:
 
     def _pieces(self) -> list[Piece]:
         route = self.scenario.route
-        if route.mdf:
-            return pieces_from_mdf(self.graph, str(self.scenario.resolve(route.mdf)))
-        lanes = route.lanes or [str(sorted(self.graph.lanes)[0])]
-        return pieces_from_lanes(self.graph, lanes)
+        key = ("route", "mdf") if route.mdf else ("route", "lanes")
+        try:
+            if route.mdf:
+                return pieces_from_mdf(self.graph, str(self.scenario.resolve(route.mdf)))
+            return pieces_from_lanes(self.graph, route.lanes or [str(sorted(self.graph.lanes)[0])])
+        except RouteFileError:
+            raise  # a bad MDF names its own file and line
+        except ValueError as exc:
+            raise self.scenario.error(key, f"{'.'.join(key)}: {exc}") from None
 
     def _route_on(self, points_of, true_widths: bool) -> RoutePath:
         chunks, widths = [], []
