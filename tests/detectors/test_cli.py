@@ -10,6 +10,7 @@ from pathlib import Path
 import cv2
 
 from tests.conftest import REPO
+from tests.detectors.lidar_logs import scan_stamps, write_lidar_log
 from tests.detectors.udacity import IMAGES, LANEGEOM_YAML
 
 
@@ -84,45 +85,34 @@ def test_help_explains_the_command() -> None:
 
 
 def test_logs_of_camera_frames_and_lidar_scans(tmp_path: Path) -> None:
-    import numpy as np
 
-    from logs.mcapfile import McapLogWriter
-    from modules.detect_common.drive import scene_lidar
     from modules.detect_common.synthetic import (
         GroundGrid,
         dexter_camera,
-        lidar_scan,
         render,
         road_lidar,
         two_lane_road,
     )
     from modules.lanegeom import save_calibration
     from topics.codec import encode
-    from topics.messages import CameraFrame, PhysicalState, PixelEncoding
+    from topics.messages import CameraFrame, PixelEncoding
 
     cam = dexter_camera().calibration("front_center")
     lid = road_lidar()
     save_calibration(cam, tmp_path / "cam.yaml")
     save_calibration(lid, tmp_path / "lidar.yaml")
     img = render(two_lane_road(offset=-1.8), GroundGrid(cam))
-    log = tmp_path / "run.mcap"
-    w = McapLogWriter(str(log))
-    ch_f = w.channel("dex/camera/front_center/frame", CameraFrame.SCHEMA)
-    ch_s = w.channel("dex/lidar/road/scan", "dex.LidarScan")
-    ch_v = w.channel("dex/vehicle/state", PhysicalState.SCHEMA)
-    rng = np.random.default_rng(0)
-    t = 1_000_000_000
-    for k in range(150):
-        t += 13_333_333
-        w.write(ch_v, t, t, encode(PhysicalState(stamp=t, latitude=41.5, longitude=-81.6, heading=0, speed=8.0)))
-        scan = lidar_scan(scene_lidar("nqe_curbs"), lid, rng, stamp=t)
-        scan.scan_index = k
-        w.write(ch_s, t, t, encode(scan))
+    frames: list = []
+
+    def camera(w, k: int, t: int) -> None:  # a frame with every 50th scan
+        if not frames:
+            frames.append(w.channel("dex/camera/front_center/frame", CameraFrame.SCHEMA))
         if k % 50 == 0:
             frame = CameraFrame(stamp=t, camera_id="front_center", encoding=PixelEncoding.BGR8, width=640,
                                 height=480, sequence=k, data=img)
-            w.write(ch_f, t, t, encode(frame))
-    w.close()
+            w.write(frames[0], t, t, encode(frame))
+
+    log = write_lidar_log(tmp_path / "run.mcap", scan_stamps(150), extra=camera)
     r = detect("rake_edge", log, "--calibration", tmp_path / "cam.yaml", "--json")
     assert r.returncode == 0, r.stderr
     rows = [json.loads(line) for line in r.stdout.splitlines()]

@@ -16,6 +16,7 @@ from modules.detect_common.synthetic import dexter_camera
 from modules.lanegeom import save_calibration
 from modules.rake_edge import RakeEdge, RakeEdgeParams
 from tests.conftest import DATA, REPO
+from tests.detectors.lidar_logs import scan_stamps, write_lidar_log
 from tests.detectors.udacity import IMAGES, LANEGEOM_YAML
 
 FRAME = IMAGES / "straight_lines1.jpg"
@@ -175,25 +176,7 @@ def test_context_errors_name_the_line_of_the_value_and_unknown_fields(tmp_path: 
 
 
 def _lidar_log(path: Path, scans: int = 40) -> None:
-    from logs.mcapfile import McapLogWriter
-    from modules.detect_common.drive import scene_lidar
-    from modules.detect_common.synthetic import lidar_scan, road_lidar
-    from topics.codec import encode
-    from topics.messages import PhysicalState
-
-    lid = road_lidar()
-    w = McapLogWriter(str(path), chunk_bytes=16 * 1024)
-    ch_s = w.channel("dex/lidar/road/scan", "dex.LidarScan")
-    ch_v = w.channel("dex/vehicle/state", PhysicalState.SCHEMA)
-    rng = np.random.default_rng(0)
-    t = 1_000_000_000
-    for k in range(scans):
-        t += 13_333_333
-        w.write(ch_v, t, t, encode(PhysicalState(stamp=t, latitude=41.5, longitude=-81.6, heading=0, speed=8.0)))
-        scan = lidar_scan(scene_lidar("nqe_curbs"), lid, rng, stamp=t)
-        scan.scan_index = k
-        w.write(ch_s, t, t, encode(scan))
-    w.close()
+    write_lidar_log(path, scan_stamps(scans))
 
 
 def test_damaged_logs_are_read_up_to_the_damage_then_exit_1(tmp_path: Path, lidar_cal_file: Path) -> None:

@@ -14,6 +14,7 @@ import numpy as np
 
 from modules.detect_common.synthetic import dexter_camera
 from tests.conftest import REPO
+from tests.detectors.lidar_logs import scan_stamps, write_lidar_log
 from tests.detectors.udacity import IMAGES, LANEGEOM_YAML
 
 CAMERA_TOPIC = "dex/camera/front_center/frame"
@@ -71,29 +72,20 @@ def test_camera_records_that_do_not_decode_are_dropped_counted_and_exit_1(tmp_pa
                      "(first: not msgpack: ExtraData: unpack(b) received extra data.)"], r.stderr
 
 
-def test_lidar_and_state_records_that_do_not_decode_are_dropped_per_topic(tmp_path: Path,
-                                                                          lidar_cal_file: Path) -> None:
-    from logs.mcapfile import McapLogWriter
-    from modules.detect_common.drive import scene_lidar
-    from modules.detect_common.synthetic import lidar_scan, road_lidar
+def _state_at(k: int) -> bytes:
     from topics.codec import encode
     from topics.messages import PhysicalState
 
-    log = tmp_path / "lidar.mcap"
-    lid = road_lidar()
-    w = McapLogWriter(str(log), chunk_bytes=16 * 1024)
-    ch_s = w.channel("dex/lidar/road/scan", "dex.LidarScan")
-    ch_v = w.channel("dex/vehicle/state", PhysicalState.SCHEMA)
-    rng = np.random.default_rng(0)
-    t = 1_000_000_000
-    for k in range(6):
-        t += 13_333_333
-        state = PhysicalState(stamp=t, latitude=41.5, longitude=-81.6, heading=0, speed=8.0)
-        w.write(ch_v, t, t, b"\xc1" if k in (1, 4) else encode(state))
-        scan = lidar_scan(scene_lidar("nqe_curbs"), lid, rng, stamp=t)
-        scan.scan_index = k
-        w.write(ch_s, t, t, encode(state) if k == 3 else encode(scan))  # another schema on the scan topic
-    w.close()
+    t = scan_stamps(k + 1)[-1]
+    return encode(PhysicalState(stamp=t, latitude=41.5, longitude=-81.6, heading=0, speed=8.0))
+
+
+def test_lidar_and_state_records_that_do_not_decode_are_dropped_per_topic(tmp_path: Path,
+                                                                          lidar_cal_file: Path) -> None:
+    # States 1 and 4 are not msgpack; scan 3 is a state (another schema on the scan topic).
+    log = write_lidar_log(tmp_path / "lidar.mcap", scan_stamps(6),
+                          state_bytes=lambda k, b: b"\xc1" if k in (1, 4) else b,
+                          scan_bytes=lambda k, b: _state_at(k) if k == 3 else b)
     r = detect("lidar_road", log, "--calibration", lidar_cal_file, "--json")
     no_traceback(r, 1)
     assert frames_of(r) == [f"road_{k:06d}" for k in (0, 1, 2, 4, 5)]
@@ -183,12 +175,7 @@ def test_a_lidar_stamp_that_jumps_starts_the_memory_again_as_the_live_node_does(
         tmp_path: Path, lidar_cal_file: Path) -> None:
     # Before, the command dead-reckoned over any gap (and kept old points unmoved when a stamp
     # went back) where the live node clears its memory: a log and the live run differed.
-    from logs.mcapfile import McapLogWriter
-    from modules.detect_common.drive import scene_lidar
-    from modules.detect_common.synthetic import lidar_scan, road_lidar
     from modules.lidar_road.core import scan_step
-    from topics.codec import encode
-    from topics.messages import PhysicalState
 
     assert scan_step(None, 5, (8.0, 0.0)) == (None, False)
     assert scan_step(10, 5, (8.0, 0.0)) == (None, True)  # back in time
@@ -196,31 +183,18 @@ def test_a_lidar_stamp_that_jumps_starts_the_memory_again_as_the_live_node_does(
     motion, restart = scan_step(0, 13_333_333, (8.0, 0.0))
     assert not restart and motion is not None and abs(motion.dy - 8.0 / 75) < 1e-3
 
-    lid = road_lidar()
-    rng = np.random.default_rng(0)
-    scans = [lidar_scan(scene_lidar("nqe_curbs"), lid, rng, stamp=1) for _ in range(30)]
     # The last scan comes 1.5 s after the one before (a gap): over it, the command moved the
     # memory by dead-reckoning (12 m at 8 m/s) and fitted it with the new scan.
-    stamps = [1_000_000_000 + k * 13_333_333 for k in range(29)] + [2_900_000_000]
-
-    def log(path: Path, pairs: list[tuple[object, int]]) -> Path:
-        w = McapLogWriter(str(path), chunk_bytes=16 * 1024)
-        ch_s = w.channel("dex/lidar/road/scan", "dex.LidarScan")
-        ch_v = w.channel("dex/vehicle/state", PhysicalState.SCHEMA)
-        for k, (scan, t) in enumerate(pairs):
-            w.write(ch_v, t, t, encode(PhysicalState(stamp=t, latitude=41.5, longitude=-81.6,
-                                                     heading=0, speed=8.0)))
-            w.write(ch_s, t, t, encode(scan.model_copy(update={"stamp": t, "scan_index": k})))
-        w.close()
-        return path
-
-    pairs = list(zip(scans, stamps, strict=True))
-    jumped = detect("lidar_road", log(tmp_path / "jump.mcap", pairs), "--calibration",
+    stamps = scan_stamps(29) + [2_900_000_000]
+    jumped = detect("lidar_road", write_lidar_log(tmp_path / "jump.mcap", stamps), "--calibration",
                     lidar_cal_file, "--json")
-    alone = detect("lidar_road", log(tmp_path / "alone.mcap", pairs[-1:]), "--calibration",
-                   lidar_cal_file, "--json")
+    # The same last scan alone: write the whole drive, keep only its last record pair.
+    alone_log = write_lidar_log(tmp_path / "alone.mcap", stamps,
+                                state_bytes=lambda k, b: b if k == 29 else b"\xc1",
+                                scan_bytes=lambda k, b: b if k == 29 else b"\xc1")
+    alone = detect("lidar_road", alone_log, "--calibration", lidar_cal_file, "--json")
     no_traceback(jumped, 0)
-    no_traceback(alone, 0)
+    no_traceback(alone, 1)  # 29 records of each topic dropped
     last = json.loads(jumped.stdout.splitlines()[-1])["fits"]
     fresh = json.loads(alone.stdout.splitlines()[-1])["fits"]
     assert last == fresh  # after the gap, only that scan: the memory started again
