@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import signal
 import socket
+import subprocess
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -33,6 +35,17 @@ def wait_until(pred: Callable[[], Any], timeout: float, step: float = 0.02) -> A
         if got or time.monotonic() > deadline:
             return got
         time.sleep(step)
+
+
+def stop_process(proc: subprocess.Popen[Any], sig: int = signal.SIGTERM, timeout: float = 10) -> None:
+    """Stop a process a test started: `sig`, then SIGKILL if it has not ended in `timeout` s."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
 
 
 def start_thread(run: Callable[[threading.Event], Any]) -> tuple[threading.Thread, threading.Event]:

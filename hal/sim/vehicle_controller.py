@@ -19,15 +19,17 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import logging
 import math
 import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Protocol
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import ConfigDict, Field, ValidationError, model_validator
 
 from hal.sim.bicycle import (
     BicycleState,
@@ -39,26 +41,44 @@ from hal.sim.bicycle import (
     pure_pursuit,
     step,
 )
+from hal.vehicle.checks import (
+    MAX_START_SPEED,
+    AddrField,
+    Heading,
+    Lat,
+    Lon,
+    SendAddrField,
+    addr_arg,
+    bind_failed,
+    number_arg,
+    numbers_arg,
+)
 from hal.vehicle.convert import wrap_heading
 from hal.vehicle.link import Addr, Link, Received, parse_addr
 from hal.vehicle.protocol import MsgType, WireBreadcrumbs, WireState, encode_state
 from hal.vehicle.signals import stop_event
 from modules.roadnet.ltp import LocalTangentPlane
 from topics.messages import TruePose
-from topics.runtime import Module
+from topics.runtime import FiniteParams, Module
+
+log = logging.getLogger("hal.vehicle")
 
 
 # -- GPS error ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class GpsErrorParams:
-    """Position error of the reported state: a random-walk bias, white noise and dropouts."""
+class GpsErrorParams(FiniteParams):
+    """Position error of the reported state: a random-walk bias, white noise and dropouts.
+    Finite and bounded: a negative mean made numpy's exponential raise in the run loop, and a
+    huge noise gave NaN positions the protocol forbids."""
 
-    bias_walk: float = 0.0  # m/sqrt(s): the bias's random walk (GPS multipath, atmosphere)
-    noise: float = 0.0  # m, white noise of each fix (1 sigma per axis)
-    heading_noise: float = 0.0  # deg, 1 sigma
-    dropout_rate: float = 0.0  # dropouts started per second
-    dropout_mean_s: float = 2.0  # mean dropout length, s (exponential)
-    dropout_drift: float = 0.3  # m/sqrt(s): dead-reckoning drift while the fix is lost
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # m/sqrt(s): the bias's random walk (GPS multipath, atmosphere)
+    bias_walk: float = Field(0.0, ge=0.0, le=100.0)
+    noise: float = Field(0.0, ge=0.0, le=1000.0)  # m, white noise of each fix (1 sigma per axis)
+    heading_noise: float = Field(0.0, ge=0.0, le=180.0)  # deg, 1 sigma
+    dropout_rate: float = Field(0.0, ge=0.0, le=100.0)  # dropouts started per second
+    dropout_mean_s: float = Field(2.0, ge=0.0, le=3600.0)  # mean dropout length, s (exponential)
+    dropout_drift: float = Field(0.3, ge=0.0, le=100.0)  # m/sqrt(s): dead-reckoning drift while the fix is lost
 
 
 class GpsErrorModel:
@@ -184,25 +204,40 @@ def start_state(frame: LocalTangentPlane, lat: float, lon: float, heading_deg: f
 
 
 # -- parameters shared by the process and the Module ----------------------------------------
-class SimVehicleParams(BaseModel):
-    model_config = {"extra": "forbid"}
+#: The local plane holds only points near its origin (modules.roadnet.ltp): a start farther
+#: than this is refused.
+MAX_START_DISTANCE_M = 100_000.0
 
-    listen: str = Field("127.0.0.1:0", description="host:port this controller receives breadcrumbs on")
-    send_to: str = Field(description="host:port the physical state is sent to (the bridge)")
-    peers: list[str] = Field(default_factory=list, description="host:port accepted senders; default: send_to")
-    origin: tuple[float, float] = Field(description="lat, lon of the local tangent plane")
-    start: tuple[float, float, float] = Field(description="lat, lon, heading deg of the start pose")
-    start_speed: float = Field(0.0, ge=0.0)
+
+class SimVehicleParams(FiniteParams):
+    model_config = ConfigDict(extra="forbid")
+
+    listen: AddrField = Field("127.0.0.1:0", description="host:port this controller receives breadcrumbs on (0: a free port)")
+    send_to: SendAddrField = Field(description="host:port the physical state is sent to (the bridge)")
+    peers: list[AddrField] = Field(default_factory=list, description="host:port accepted senders (0: any port); default: send_to")
+    origin: tuple[Lat, Lon] = Field(description="lat, lon of the local tangent plane")
+    start: tuple[Lat, Lon, Heading] = Field(description="lat, lon, heading deg of the start pose")
+    start_speed: float = Field(0.0, ge=0.0, le=MAX_START_SPEED)
     state_hz: float = Field(50.0, gt=0.0, le=1000.0)
     timeout_s: float = Field(0.5, gt=0.0)
     timeout_brake: float = Field(3.0, gt=0.0)
-    gps: dict[str, float] = Field(default_factory=dict, description="GpsErrorParams fields")
-    seed: int = 0
+    gps: GpsErrorParams = Field(default_factory=GpsErrorParams)
+    seed: int = Field(0, ge=0)
+
+
+
+
+    @model_validator(mode="after")
+    def _start_near_origin(self) -> SimVehicleParams:
+        d = float(LocalTangentPlane(*self.origin).distance_m(self.start[0], self.start[1]))
+        if d > MAX_START_DISTANCE_M:
+            raise ValueError(f"start is {d / 1000:.0f} km from origin; at most {MAX_START_DISTANCE_M / 1000:.0f} km")
+        return self
 
 
 def build_core(p: SimVehicleParams) -> ControllerCore:
     frame = LocalTangentPlane(*p.origin)
-    gps = GpsErrorModel(GpsErrorParams(**p.gps), np.random.default_rng(p.seed))
+    gps = GpsErrorModel(p.gps, np.random.default_rng(p.seed))
     return ControllerCore(frame, start_state(frame, *p.start, speed=p.start_speed), gps,
                           config=ControllerConfig(timeout_s=p.timeout_s, timeout_brake=p.timeout_brake))
 
@@ -218,6 +253,7 @@ class VehicleControllerProcess:
         peers: list[Addr] = [parse_addr(a) for a in params.peers] or [send_to]
         self.link = Link(parse_addr(params.listen), send_to, peers, [MsgType.BREADCRUMBS], self._on_crumbs)
         self._t0 = 0.0
+        self.unsendable = 0  # states the protocol forbids (a number out of range): never sent
         self.on_tick: list[Callable[[ControllerCore], None]] = []  # after each state sent
 
     def _now_s(self) -> float:
@@ -238,7 +274,10 @@ class VehicleControllerProcess:
         while not stop.is_set():
             self.core.advance(self._now_s())
             state = self.core.physical_state(time.time_ns())
-            self.link.send_bytes(encode_state(state, self.link.next_sequence()))
+            try:
+                self.link.send_encoded(partial(encode_state, state))
+            except ValueError:
+                self.unsendable += 1
             for fn in self.on_tick:
                 fn(self.core)
             nxt += period
@@ -262,11 +301,14 @@ class SimVehicleController(Module):
     Params = SimVehicleParams
 
     async def setup(self) -> None:
-        self.proc = VehicleControllerProcess(self.params)
-        await self.proc.open()
-        self.truth = self.output("dex/truth/pose")
         stop = asyncio.Event()
-        self._halt = stop
+        self._halt = stop  # first: teardown runs even if setup fails below
+        self.proc = VehicleControllerProcess(self.params)
+        try:
+            await self.proc.open()
+        except OSError as exc:
+            bind_failed(log, self.name, self.params.listen, exc)
+        self.truth = self.output("dex/truth/pose")
 
         def publish(core: ControllerCore) -> None:
             s = core.state
@@ -280,21 +322,21 @@ class SimVehicleController(Module):
 
         self.proc.on_tick.append(publish)
         self.spawn(self.proc.run(stop))
+        self.every(1.0, self._report)
+
+    def _report(self) -> None:
+        self.message = (self.proc.link.stats.summary()
+                        + (f", unsendable {self.proc.unsendable}" if self.proc.unsendable else ""))
 
     async def teardown(self) -> None:
-        self._halt.set()
-        self.proc.close()
+        if hasattr(self, "_halt"):  # setup may have stopped before it (ScenarioVehicle's loading)
+            self._halt.set()
+        if hasattr(self, "proc"):
+            self.proc.close()
 
 
 # -- command line ---------------------------------------------------------------------------
-def _latlon(text: str, n: int) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected {n} comma-separated numbers") from None
-    if len(values) != n:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected {n} comma-separated numbers")
-    return values
+_LAT, _LON, _HEADING = ("LAT", -90.0, 90.0), ("LON", -180.0, 180.0), ("HEADING", -360.0, 360.0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -304,23 +346,36 @@ def main(argv: list[str] | None = None) -> int:
                     "and sends the physical state back at 50 Hz. Prints one JSON line when ready "
                     "({\"listening\": [host, port]}) and one with its link counters when stopped "
                     "(SIGINT/SIGTERM).")
-    ap.add_argument("--listen", default="127.0.0.1:0", help="host:port for breadcrumbs (default 127.0.0.1:0)")
-    ap.add_argument("--send-to", required=True, help="host:port the physical state goes to")
-    ap.add_argument("--peer", action="append", default=[], help="accepted sender host:port (repeatable; default --send-to)")
-    ap.add_argument("--origin", required=True, type=lambda t: _latlon(t, 2), help="LAT,LON of the local plane")
-    ap.add_argument("--start", required=True, type=lambda t: _latlon(t, 3), help="LAT,LON,HEADING_DEG start pose")
-    ap.add_argument("--start-speed", type=float, default=0.0, help="m/s at the start")
-    ap.add_argument("--timeout", type=float, default=0.5, help="s without breadcrumbs before braking (0.5)")
+    ap.add_argument("--listen", default="127.0.0.1:0", type=addr_arg(),
+                    help="host:port for breadcrumbs (default 127.0.0.1:0, a free port)")
+    ap.add_argument("--send-to", required=True, type=addr_arg(send=True), help="host:port the physical state goes to")
+    ap.add_argument("--peer", action="append", default=[], type=addr_arg(),
+                    help="accepted sender host:port, port 0 = any (repeatable; default --send-to)")
+    ap.add_argument("--origin", required=True, type=numbers_arg(_LAT, _LON), help="LAT,LON of the local plane")
+    ap.add_argument("--start", required=True, type=numbers_arg(_LAT, _LON, _HEADING),
+                    help="LAT,LON,HEADING_DEG start pose, within 100 km of --origin")
+    ap.add_argument("--start-speed", type=number_arg(0.0, MAX_START_SPEED), default=0.0,
+                    help=f"m/s at the start, 0..{MAX_START_SPEED:g}")
+    ap.add_argument("--timeout", type=number_arg(0.001, 3600.0), default=0.5,
+                    help="s without breadcrumbs before braking (0.5)")
     ap.add_argument("--gps", default="{}", help='GPS error JSON, e.g. {"noise": 0.3, "bias_walk": 0.05}')
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the GPS error model, >= 0")
     args = ap.parse_args(argv)
+    try:
+        gps = json.loads(args.gps)
+    except ValueError as exc:
+        print(f"vehicle_controller: --gps is not JSON: {exc}", file=sys.stderr)
+        return 2
     try:
         params = SimVehicleParams(listen=args.listen, send_to=args.send_to, peers=args.peer, origin=args.origin,
                                   start=args.start, start_speed=args.start_speed, timeout_s=args.timeout,
-                                  gps=json.loads(args.gps), seed=args.seed)
+                                  gps=gps, seed=args.seed)
         proc = VehicleControllerProcess(params)
-    except (ValueError, TypeError) as exc:
-        print(f"vehicle_controller: {exc}", file=sys.stderr)
+    except ValidationError as exc:  # one line per refused value, naming it
+        for err in exc.errors():
+            loc = ".".join(str(x) for x in err["loc"])  # empty for a check of the whole model
+            said = f"{loc}: {err['msg']} (got {err['input']!r})" if loc else err["msg"]
+            print(f"vehicle_controller: {said}", file=sys.stderr)
         return 2
     return asyncio.run(_serve(proc))
 
@@ -337,7 +392,7 @@ async def _serve(proc: VehicleControllerProcess) -> int:
         await proc.run(stop)
     finally:
         proc.close()
-        print(json.dumps({"stats": proc.link.stats.as_dict()}), flush=True)
+        print(json.dumps({"stats": proc.link.stats.as_dict(), "unsendable": proc.unsendable}), flush=True)
     return 0
 
 

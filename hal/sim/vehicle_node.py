@@ -14,19 +14,23 @@ the fix it last reported (`ControllerConfig.steer_on_gps`).
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import ConfigDict, Field
 
 from hal.sim.gps import ControllerGps, GpsModel
 from hal.sim.vehicle_controller import SimVehicleController, SimVehicleParams
+from hal.vehicle.checks import AddrField, SendAddrField
+from topics.runtime import FiniteParams
 
 
-class ScenarioVehicleParams(BaseModel):
-    model_config = {"extra": "forbid"}
+class ScenarioVehicleParams(FiniteParams):
+    model_config = ConfigDict(extra="forbid")
 
     scenario: str = Field(description="scenario YAML")
-    listen: str = Field("127.0.0.1:47000", description="host:port for breadcrumbs")
-    send_to: str = Field("127.0.0.1:47001", description="host:port of the bridge (physical state)")
+    listen: AddrField = Field("127.0.0.1:47000", description="host:port for breadcrumbs")
+    send_to: SendAddrField = Field("127.0.0.1:47001", description="host:port of the bridge (physical state)")
     state_hz: float = Field(50.0, gt=0.0, le=1000.0)
+
+
 
 
 class ScenarioVehicle(SimVehicleController):

@@ -17,8 +17,9 @@ from __future__ import annotations
 import logging
 import time
 
-from pydantic import BaseModel, Field, field_validator
+from pydantic import BaseModel, Field
 
+from hal.vehicle.checks import AddrField, SendAddrField, bind_failed
 from hal.vehicle.convert import breadcrumbs_to_wire, state_from_wire
 from hal.vehicle.link import Link, Received, parse_addr
 from hal.vehicle.protocol import MsgType, ProtocolError, encode_breadcrumbs
@@ -33,15 +34,12 @@ _LOG_PERIOD_S = 1.0
 class BridgeParams(BaseModel):
     model_config = {"extra": "forbid"}
 
-    listen: str = Field("127.0.0.1:47001", description="host:port the physical state arrives on")
-    controller: str = Field("127.0.0.1:47000", description="host:port of the vehicle controller")
-    peers: list[str] = Field(default_factory=list, description="accepted senders; default: controller")
+    listen: AddrField = Field("127.0.0.1:47001", description="host:port the physical state arrives on (port 0: a free one)")
+    controller: SendAddrField = Field("127.0.0.1:47000", description="host:port of the vehicle controller")
+    peers: list[AddrField] = Field(default_factory=list, description="accepted senders (port 0: any); default: controller")
 
-    @field_validator("listen", "controller")
-    @classmethod
-    def _addr(cls, v: str) -> str:
-        parse_addr(v)  # raises ValueError naming the bad address
-        return v
+
+
 
 
 class VehicleBridge(Module):
@@ -57,7 +55,10 @@ class VehicleBridge(Module):
         self._unlogged = 0  # unsendable trails since then
         self.state_out = self.output("dex/vehicle/state")
         self.link = Link(parse_addr(p.listen), controller, peers, [MsgType.STATE], self._on_state)
-        await self.link.open()
+        try:
+            await self.link.open()
+        except OSError as exc:
+            bind_failed(log, self.name, p.listen, exc)
         self.on("dex/vehicle/breadcrumbs", self._on_breadcrumbs)
         self.every(1.0, self._report)
 
@@ -81,11 +82,11 @@ class VehicleBridge(Module):
         self.state_out.put(state_from_wire(got.message, source=self.name))
 
     def _report(self) -> None:
-        s = self.link.stats
-        dropped = ", ".join(f"{k} {v}" for k, v in s.dropped.items() if v) or "none"
-        self.message = (f"sent {s.sent}, received {s.received}, lost {s.lost}, dropped: {dropped}"
+        self.message = (self.link.stats.summary()
                         + (f", unsendable {self.unsendable} (last: {self.unsendable_reason})"
                            if self.unsendable else ""))
 
     async def teardown(self) -> None:
-        self.link.close()
+        link: Link | None = getattr(self, "link", None)  # None if setup stopped before making it
+        if link is not None:
+            link.close()

@@ -40,12 +40,20 @@ def parse_addr(text: str) -> Addr:
 @dataclass
 class LinkStats:
     received: int = 0  # datagrams accepted and delivered
-    sent: int = 0
+    sent: int = 0  # datagrams the kernel took
+    send_errors: int = 0  # sends the kernel refused (or errors it reported later)
     lost: int = 0  # gaps in a peer's sequence numbers
     dropped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(DROP_KINDS + ("stale", "unwanted"), 0))
 
     def as_dict(self) -> dict[str, Any]:
-        return {"received": self.received, "sent": self.sent, "lost": self.lost, "dropped": dict(self.dropped)}
+        return {"received": self.received, "sent": self.sent, "send_errors": self.send_errors, "lost": self.lost,
+                "dropped": dict(self.dropped)}
+
+    def summary(self) -> str:
+        """One line for a module status message."""
+        dropped = ", ".join(f"{k} {v}" for k, v in self.dropped.items() if v) or "none"
+        return (f"sent {self.sent}, received {self.received}, lost {self.lost}, dropped: {dropped}"
+                + (f", send errors {self.send_errors}" if self.send_errors else ""))
 
 
 @dataclass(frozen=True)
@@ -61,6 +69,7 @@ _RESTART_GAP = 1024
 #: After this long without a datagram from a peer its sequence is forgotten: a restarted
 #: sender (counting from 1 again) is heard at once, not dropped as stale.
 _FORGET_AFTER_S = 1.0
+_SEQ_MOD = 1 << 32
 
 
 class Receiver:
@@ -71,7 +80,8 @@ class Receiver:
         self.peers = {(h, p) for h, p in peers}
         self.accept = set(accept)
         self.stats = LinkStats()
-        self._last: dict[Addr, tuple[int, float]] = {}  # peer -> (sequence, arrival time)
+        # peer -> (last sequence accepted, arrival time of its last datagram, accepted or not)
+        self._last: dict[Addr, tuple[int, float]] = {}
 
     def _peer_ok(self, addr: Addr) -> bool:
         return (addr[0], addr[1]) in self.peers or (addr[0], 0) in self.peers
@@ -90,14 +100,18 @@ class Receiver:
         if frame.type not in self.accept:
             self.stats.dropped["unwanted"] += 1
             return None
-        last, when = self._last.get(addr, (None, 0.0))
-        if last is not None and now - when <= _FORGET_AFTER_S:
-            back = last - frame.sequence
-            if 0 <= back < _RESTART_GAP:  # a duplicate or a datagram overtaken by a newer one
+        last, heard = self._last.get(addr, (None, 0.0))
+        if last is not None and now - heard <= _FORGET_AFTER_S:
+            # Serial-number arithmetic (RFC 1982): the counter wraps, so 0 follows 0xFFFFFFFF.
+            back = (last - frame.sequence) % _SEQ_MOD
+            if back < _RESTART_GAP:  # a duplicate or a datagram overtaken by a newer one
+                # Silence is measured from any datagram: a repeated one keeps the peer heard.
+                self._last[addr] = (last, now)
                 self.stats.dropped["stale"] += 1
                 return None
-            if frame.sequence > last + 1:
-                self.stats.lost += frame.sequence - last - 1
+            ahead = (frame.sequence - last) % _SEQ_MOD
+            if ahead < _SEQ_MOD // 2:  # forward: a gap is lost datagrams; else a restart
+                self.stats.lost += ahead - 1
         self._last[addr] = (frame.sequence, now)
         self.stats.received += 1
         return Received(frame.type, frame.sequence, message, addr)
@@ -110,8 +124,8 @@ class _Protocol(asyncio.DatagramProtocol):
     def datagram_received(self, data: bytes, addr: Any) -> None:
         self.link._on_datagram(data, addr)
 
-    def error_received(self, exc: Exception) -> None:  # e.g. ICMP port unreachable
-        self.link.send_errors += 1
+    def error_received(self, exc: Exception) -> None:  # a refused sendto, or ICMP port unreachable
+        self.link.stats.send_errors += 1
 
 
 class Link:
@@ -123,7 +137,6 @@ class Link:
         self.local, self.remote = local, remote
         self.receiver = Receiver(peers, accept)
         self.on_message = on_message
-        self.send_errors = 0
         self._queue: asyncio.Queue[Received] = asyncio.Queue(maxsize=queue_size)
         self._transport: asyncio.DatagramTransport | None = None
         self._seq = 0
@@ -162,8 +175,11 @@ class Link:
         target = to or self.remote
         if self._transport is None or target is None:
             raise RuntimeError("link is not open or has no remote address")
+        errors = self.stats.send_errors
+        # A send the kernel refuses at once reaches error_received inside sendto: not sent.
         self._transport.sendto(data, target)
-        self.stats.sent += 1
+        if self.stats.send_errors == errors:
+            self.stats.sent += 1
 
     def _on_datagram(self, data: bytes, addr: Any) -> None:
         got = self.receiver.feed(data, addr, time.monotonic())

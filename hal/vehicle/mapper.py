@@ -12,11 +12,14 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import replace
 
 import numpy as np
 
+from hal.vehicle.checks import addr_arg
 from hal.vehicle.link import Addr, Link, Received, parse_addr
 from hal.vehicle.mapper_protocol import (
     MapExit,
@@ -38,17 +41,21 @@ class MapService:
         self.graph = graph
         self.speed = {s.id: s.max_mps for s in (mdf.speed_limits if mdf else [])}
 
-    def answer(self, q: MapQuery) -> MapResponse:
+    def answer(self, q: MapQuery, max_points: int = MAX_POINTS) -> MapResponse:
+        """The lane centreline over the queried range, at most `max_points` points of it."""
         lane = self.graph.lanes.get(LaneId(q.segment_id, q.lane_id))
         if lane is None:
             return MapResponse(q.query_id, MapStatus.UNKNOWN_LANE, q.segment_id, q.lane_id)
         lo, hi = max(q.s_from, 0.0), min(q.s_to, lane.length)
         if hi < lo:
             return MapResponse(q.query_id, MapStatus.BAD_RANGE, q.segment_id, q.lane_id, lane_length=lane.length)
-        s = np.arange(lo, hi, q.spacing)
+        # The points np.arange(lo, hi, spacing) would give, but never more than are returned:
+        # 1e7 m at 0.05 m would be 1.6 GB.
+        n = int(math.ceil((hi - lo) / q.spacing))
+        s = lo + q.spacing * np.arange(min(n, max_points + 1))
         s = np.r_[s, hi] if len(s) == 0 or hi - s[-1] > 1e-9 else s
-        truncated = len(s) > MAX_POINTS
-        s = s[:MAX_POINTS]
+        truncated = len(s) > max_points
+        s = s[:max_points]
         en = lane.curve.at(s)
         lat, lon = self.graph.frame.to_latlon(en[:, 0], en[:, 1])
         exits = tuple(MapExit(x.s_from, str(x.exit.start), str(x.exit.end))
@@ -58,6 +65,20 @@ class MapService:
             lat, lon, lane.width_m, self.speed.get(q.segment_id, 0.0), exits, truncated)
 
 
+def _most(hi: int, make: Callable[[int], MapResponse], sequence: int) -> int:
+    """The largest n in 1..hi whose response `make(n)` encodes within MAX_DATAGRAM; 0 if none.
+    Bisection: the encoded size grows with n."""
+    lo, best = 1, 0
+    while lo <= hi:
+        mid = (lo + hi) // 2
+        try:
+            encode_response(make(mid), sequence)
+            best, lo = mid, mid + 1
+        except ValueError:
+            hi = mid - 1
+    return best
+
+
 class MapperServer:
     """MapService on a UDP socket: a response to the sender of every valid query."""
 
@@ -65,6 +86,23 @@ class MapperServer:
         self.service = service
         self.link = Link(listen, None, peers, [MsgType.MAP_QUERY], self._on_query)
         self.answered = 0
+        self.cut = 0  # responses cut to fit one datagram
+
+    def respond(self, q: MapQuery, sequence: int) -> bytes:
+        """The answer to `q` as one datagram. One too big for a datagram (a lane with hundreds
+        of exits) is cut to the most points that fit and marked truncated, so the client
+        queries on from its `s_to`; if even one point is too many, its exits are cut too."""
+        r = self.service.answer(q)
+        try:
+            return encode_response(r, sequence)
+        except ValueError:
+            self.cut += 1
+        m = _most(len(r.latitude) - 1, lambda m: self.service.answer(q, m), sequence)
+        if m:
+            return encode_response(self.service.answer(q, m), sequence)
+        one = replace(self.service.answer(q, 1), truncated=True)
+        k = _most(len(one.exits) - 1, lambda k: replace(one, exits=one.exits[:k]), sequence)
+        return encode_response(replace(one, exits=one.exits[:k]), sequence)
 
     async def open(self) -> Addr:
         return await self.link.open()
@@ -76,7 +114,8 @@ class MapperServer:
             self.link.stats.dropped[exc.kind] += 1
             self.link.stats.received -= 1  # it passed the header checks but is no query
             return
-        self.link.send_bytes(encode_response(self.service.answer(query), self.link.next_sequence()), got.source)
+        # send_encoded: the sequence number is taken only once the datagram exists.
+        self.link.send_encoded(lambda seq: self.respond(query, seq), got.source)
         self.answered += 1
 
     def close(self) -> None:
@@ -89,8 +128,10 @@ def main(argv: list[str] | None = None) -> int:
         "centreline points interpolated from an RNDF. Prints {\"listening\": [host, port]} when ready."))
     ap.add_argument("--rndf", required=True, help="the RNDF to serve")
     ap.add_argument("--mdf", help="an MDF whose speed limits are returned with the lanes")
-    ap.add_argument("--listen", default="127.0.0.1:0", help="host:port to answer on (default 127.0.0.1:0)")
-    ap.add_argument("--peer", action="append", required=True, help="host:port allowed to query (port 0 = any)")
+    ap.add_argument("--listen", default="127.0.0.1:0", type=addr_arg(),
+                    help="host:port to answer on (default 127.0.0.1:0; port 0 = a free port)")
+    ap.add_argument("--peer", action="append", required=True, type=addr_arg(),
+                    help="host:port allowed to query (port 0 = any)")
     args = ap.parse_args(argv)
     from modules.roadnet import RouteFileError, load_mdf, load_rndf
 
@@ -105,16 +146,20 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"mapper: {exc}", file=sys.stderr)
         return 2
-    return asyncio.run(_serve(server))
+    return asyncio.run(_serve(server, args.listen))
 
 
-async def _serve(server: MapperServer) -> int:
+async def _serve(server: MapperServer, listen: str) -> int:
     stop = stop_event()
-    host, port = await server.open()
+    try:
+        host, port = await server.open()
+    except OSError as exc:
+        print(f"mapper: cannot bind {listen}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
     print(json.dumps({"listening": [host, port]}), flush=True)
     await stop.wait()
     server.close()
-    print(json.dumps({"answered": server.answered, "stats": server.link.stats.as_dict()}), flush=True)
+    print(json.dumps({"answered": server.answered, "cut": server.cut, "stats": server.link.stats.as_dict()}), flush=True)
     return 0
 
 

@@ -10,6 +10,7 @@ exits in that range, so the Lane Observer can chain queries through intersection
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any
@@ -67,7 +68,7 @@ class MapResponse:
     lane_width: float = 0.0  # m
     speed_limit: float = 0.0  # m/s, 0 = none known
     exits: tuple[MapExit, ...] = ()
-    truncated: bool = False  # the range held more than MAX_POINTS points
+    truncated: bool = False  # the range held more points than MAX_POINTS or than fit in a datagram
 
 
 def encode_query(q: MapQuery, sequence: int) -> bytes:
@@ -102,6 +103,7 @@ def response_from_body(body: dict[str, Any]) -> MapResponse:
     exits = []
     for item in get_field(body, "exits", list):
         if not (isinstance(item, list) and len(item) == 3 and isinstance(item[0], (int, float))
+                and not isinstance(item[0], bool) and math.isfinite(item[0])
                 and isinstance(item[1], str) and isinstance(item[2], str)):
             raise ProtocolError("malformed", f"bad exit entry {item!r}")
         exits.append(MapExit(float(item[0]), item[1], item[2]))

@@ -180,7 +180,13 @@ def breadcrumbs_body(msg: WireBreadcrumbs) -> dict[str, Any]:
 
 def encode_breadcrumbs(msg: WireBreadcrumbs, sequence: int) -> bytes:
     """Raises ProtocolError (a ValueError) for a trail the receiver would refuse: the body is
-    checked by the decoder's own `breadcrumbs_from_body`, so both ends apply one set of rules."""
+    checked by the decoder's own `breadcrumbs_from_body`, so both ends apply one set of rules.
+    The shapes are checked first: the wire has flat arrays, so a (25, 2) longitude would
+    pass for 50 points."""
+    shapes = [np.shape(a) for a in (msg.latitude, msg.longitude, msg.speed_limit)]
+    if any(len(shape) != 1 for shape in shapes):
+        raise ProtocolError("malformed", f"lat/lon/speed must be 1-D arrays of equal length; shapes are "
+                                         f"{', '.join(str(shape) for shape in shapes)}")
     body = breadcrumbs_body(msg)
     breadcrumbs_from_body(body)
     return encode_frame(MsgType.BREADCRUMBS, sequence, body)
@@ -223,9 +229,12 @@ _STATE_REQUIRED = ("lat", "lon", "heading")
 
 
 def encode_state(msg: WireState, sequence: int) -> bytes:
+    """Raises ProtocolError (a ValueError) for a state the receiver would refuse (a NaN
+    position, a number out of range), checked by the decoder's own `state_from_body`."""
     body: dict[str, Any] = {"stamp": int(msg.stamp), "gps_ok": bool(msg.gps_ok)}
     for key, (attr, _lo, _hi) in _STATE_FIELDS.items():
         body[key] = float(getattr(msg, attr))
+    state_from_body(body)
     return encode_frame(MsgType.STATE, sequence, body)
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -22,7 +21,7 @@ from modules.detect_common.synthetic import (
     two_lane_road,
 )
 from modules.lanegeom import Fit
-from tests.conftest import REPO
+from tests.conftest import REPO, stop_process
 from topics.bus import ENV_BUS, BusConfig
 from topics.messages import CameraFrame, PhysicalState, PixelEncoding
 
@@ -35,14 +34,7 @@ def start(ep: str, entry: str, name: str, params: dict) -> subprocess.Popen[str]
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
-def stop(proc: subprocess.Popen[str]) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=5)
+stop = stop_process
 
 
 def wait_for(pred, timeout: float, tick) -> bool:
