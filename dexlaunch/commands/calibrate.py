@@ -38,6 +38,9 @@ Example (DEXTER's road LIDAR, meeting the ground about 7 m ahead):
 """
 
 
+MAX_MOUNT_M = 100.0
+
+
 class UserError(Exception):
     """Bad input: printed without a traceback, exit code 2."""
 
@@ -58,7 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cam.add_argument("--lane-width", type=number(0.0, 10.0, lo_open=True, unit="m"), default=3.7,
                      help="lane width for --lane-frame, m, > 0 and at most 10 (default 3.7)")
     cam.add_argument("--calibration", metavar="CAL.yaml", help="an existing calibration, for --grid-image only")
-    cam.add_argument("--size", metavar="WxH", help="image size for --points without photos (default: from the photos)")
+    cam.add_argument("--size", metavar="WxH",
+                     help="image size for --points without photos, sides 1 to 100000 (default: from the photos)")
     cam.add_argument("--ransac-threshold", type=number(0.0, lo_open=True, unit="px"), default=3.0,
                      help="RANSAC cutoff for --points, pixels, > 0 (default 3)")
     cam.add_argument("--id", default="", help="calibration id written into the file (default: output file stem)")
@@ -69,12 +73,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     lid = sub.add_parser("lidar", help="LIDAR mounting calibration",
                          description=LIDAR_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for axis, unit, limit in (("x", "m right", None), ("y", "m forward", None), ("z", "m up", None),
-                              ("pitch", "deg, nose up +", 90.0), ("roll", "deg, right side down +", 180.0),
-                              ("yaw", "deg, clockwise +", 180.0)):
-        bounds = f", -{limit:g} to {limit:g}" if limit else ""
-        lid.add_argument(f"--{axis}", type=number(-limit if limit else None, limit, unit="deg" if limit else "m"),
-                         default=0.0, help=f"{unit}{bounds} (default 0)")
+    # A scanner is mounted on the vehicle: 100 m bounds a typo (1e308), not a real mount.
+    for axis, unit, limit in (("x", "m right", MAX_MOUNT_M), ("y", "m forward", MAX_MOUNT_M),
+                              ("z", "m up", MAX_MOUNT_M), ("pitch", "deg, nose up +", 90.0),
+                              ("roll", "deg, right side down +", 180.0), ("yaw", "deg, clockwise +", 180.0)):
+        # pitch defaults to None so a --pitch given with --meet-ground can be refused
+        lid.add_argument(f"--{axis}", type=number(-limit, limit, unit="m" if unit.startswith("m") else "deg"),
+                         default=None if axis == "pitch" else 0.0, help=f"{unit}, -{limit:g} to {limit:g} (default 0)")
     lid.add_argument("--meet-ground", type=number(0.0, lo_open=True, unit="m"), metavar="M",
                      help="set pitch so the centre beam meets flat ground M ahead (> 0)")
     lid.add_argument("--id", default="", help="calibration id (default: output file stem)")
@@ -100,8 +105,8 @@ def _run_guarded(fn):
     return run
 
 
-def _parse_pair(text: str, what: str, example: str, minimum: int = 1) -> tuple[int, int]:
-    """`WxH` as two whole numbers, each at least `minimum`."""
+def _parse_pair(text: str, what: str, example: str, minimum: int = 1, maximum: int | None = None) -> tuple[int, int]:
+    """`WxH` as two whole numbers, each at least `minimum` (and at most `maximum`)."""
     try:
         a, b = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -109,6 +114,8 @@ def _parse_pair(text: str, what: str, example: str, minimum: int = 1) -> tuple[i
     if a < minimum or b < minimum:
         need = "positive" if minimum == 1 else f"at least {minimum}"
         raise UserError(f"{what}: both numbers must be {need}, got {text!r}")
+    if maximum is not None and max(a, b) > maximum:
+        raise UserError(f"{what}: both numbers must be at most {maximum}, got {text!r}")
     return a, b
 
 
@@ -129,7 +136,7 @@ def _read_image(path: str):
 
 def _camera(args: argparse.Namespace) -> int:
     from modules.lanegeom import calibrate_camera as cc
-    from modules.lanegeom.calibration_io import load_calibration, save_calibration
+    from modules.lanegeom.calibration_io import MAX_IMAGE_SIDE, load_calibration, save_calibration
     from modules.lanegeom.camera import CameraCalibration
 
     out = Path(args.output)
@@ -154,11 +161,11 @@ def _camera(args: argparse.Namespace) -> int:
 
     k = dist = None
     size_from = "--size"
-    size = _parse_pair(args.size, "--size", SIZE) if args.size else None
+    # The size is written into the file: bound it as the loader does, or the file is unreadable.
+    size = _parse_pair(args.size, "--size", SIZE, maximum=MAX_IMAGE_SIDE) if args.size else None
     pattern = _parse_pair(args.pattern, "--pattern", PATTERN, minimum=3)  # cv2 asserts a board of 3x3 or more
+    _check_options(args)
     _check_outputs(args, out)
-    if args.intrinsics and args.chessboard:
-        raise UserError("choose one source of intrinsics: --chessboard or --intrinsics")
     if args.intrinsics:
         base = _load_camera(args.intrinsics, load_calibration)
         if base.camera_matrix is None:
@@ -167,26 +174,24 @@ def _camera(args: argparse.Namespace) -> int:
         size_from = f"--intrinsics {args.intrinsics}" if not args.size else "--size"
     if args.chessboard:
         board = _chessboards(args.chessboard, pattern)
+        if board.skipped:
+            print(f"dexlaunch calibrate: left out {len(board.skipped)} photo(s) not of size {board.size[0]}x{board.size[1]}: "
+                  + ", ".join(Path(m).name for m in board.skipped), file=sys.stderr)
         k, dist, size = board.camera_matrix, board.distortion, board.size
         size_from = f"--chessboard {args.chessboard}"
         report["chessboard"] = {"rms_px": board.rms_px, "found": len(board.found), "photos": len(board.found) + len(board.missing),
-                                "missing": [Path(m).name for m in board.missing], "k1": float(dist[0])}
+                                "missing": [Path(m).name for m in board.missing],
+                                "skipped": [Path(m).name for m in board.skipped], "k1": float(dist[0])}
 
-    if args.points and args.lane_frame:
-        raise UserError("choose one ground source: --points or --lane-frame")
     if args.points:
         from modules.lanegeom.point_pairs import read_point_pairs
 
-        ij, xy = read_point_pairs(args.points)
-        if size is None:
-            raise UserError("--points needs --size WxH (or --chessboard / --intrinsics)")
+        ij, xy = read_point_pairs(args.points, size)
         cal = cc.homography_from_pairs(ij, xy, size, cal_id, k, dist, args.ransac_threshold)
     elif args.lane_frame:
         cal = _from_lanes(args.lane_frame, k, dist, size, size_from, args.lane_width, cal_id)
     else:  # intrinsics only: no ground mapping yet
         cal = CameraCalibration(cal_id, size, None, k, dist, notes="intrinsics only: no ground homography yet")
-    if args.grid_image and cal.ground_from_image is None:
-        raise UserError("--grid-image needs a ground source: --points or --lane-frame")
     report["residuals"] = cal.residuals
     save_calibration(cal, out)
     report["calibration"] = str(out)
@@ -200,6 +205,22 @@ def _camera(args: argparse.Namespace) -> int:
 
 def _grid_output(args: argparse.Namespace, out: Path) -> Path:
     return Path(args.grid_output) if args.grid_output else out.with_suffix(".grid.png")
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Conflicting or missing options, refused before any photo is read (a run can take minutes)."""
+    if args.intrinsics and args.chessboard:
+        raise UserError("choose one source of intrinsics: --chessboard or --intrinsics")
+    if args.chessboard and args.size:
+        raise UserError(f"--size {args.size}: the size comes from the --chessboard photos; do not give both")
+    if args.points and args.lane_frame:
+        raise UserError("choose one ground source: --points or --lane-frame")
+    if args.points and not (args.size or args.chessboard or args.intrinsics):
+        raise UserError("--points needs --size WxH (or --chessboard / --intrinsics)")
+    if args.lane_frame and not (args.chessboard or args.intrinsics):
+        raise UserError("--lane-frame needs intrinsics: give --chessboard or --intrinsics")
+    if args.grid_image and not (args.points or args.lane_frame):
+        raise UserError("--grid-image needs a ground source: --points or --lane-frame")
 
 
 def _check_outputs(args: argparse.Namespace, out: Path) -> None:
@@ -229,7 +250,9 @@ def _chessboards(folder: str, pattern: tuple[int, int]):
     files = sorted(p for p in root.iterdir() if p.suffix.lower() in (".jpg", ".jpeg", ".png", ".bmp"))
     if not files:
         raise UserError(f"{folder}: no .jpg/.png images")
-    return calibrate_chessboards([(str(p), _read_image(str(p))) for p in files], pattern)
+    # One line a photo: the fallback detector takes seconds on a photo without the board.
+    return calibrate_chessboards([(str(p), _read_image(str(p))) for p in files], pattern,
+                                 progress=lambda line: print(line, file=sys.stderr, flush=True))
 
 
 def _from_lanes(frames: list[str], k, dist, size, size_from: str, lane_width: float, cal_id: str):
@@ -285,7 +308,9 @@ def _lidar(args: argparse.Namespace) -> int:
 
     out = Path(args.output)
     check_output_file(out, "-o")
-    pitch = args.pitch
+    if args.meet_ground is not None and args.pitch is not None:
+        raise UserError(f"--pitch {args.pitch:g}: --meet-ground {args.meet_ground:g} sets the pitch; give one of them")
+    pitch = args.pitch or 0.0
     if args.meet_ground is not None:
         if args.meet_ground <= 0 or args.z <= 0:
             raise UserError(f"--meet-ground needs a positive distance and --z above ground, got {args.meet_ground} and {args.z}")

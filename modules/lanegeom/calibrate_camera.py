@@ -8,6 +8,7 @@ Given both, the homography is fitted on undistorted pixels, so a raw image maps 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,7 @@ from modules.lanegeom.camera import CameraCalibration, orient_homography
 
 @dataclass(slots=True)
 class ChessboardResult:
-    """Intrinsics from chessboards; `found` / `missing` name the photos."""
+    """Intrinsics from chessboards; `found` / `missing` / `skipped` name the photos."""
 
     camera_matrix: np.ndarray
     distortion: np.ndarray
@@ -25,6 +26,7 @@ class ChessboardResult:
     size: tuple[int, int]
     found: list[str] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)  # another image size: left out
 
 
 def find_chessboard(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | None:
@@ -46,36 +48,57 @@ def find_chessboard(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | 
     return corners.reshape(-1, 2).astype(np.float64) if ok else None
 
 
+MIN_BOARDS = 3  # fewer views leave the distortion model unconstrained
+MAX_RMS_PX = 2.0  # a real board set gives about 1 px; a wrong --pattern gives 5-25 px
+SIZE_SLACK_PX = 2  # some sets have photos a pixel or two off: same pixel grid, so they count
+
+
 def calibrate_chessboards(
-    images: list[tuple[str, np.ndarray]], pattern: tuple[int, int] = (9, 6), square: float = 1.0
+    images: list[tuple[str, np.ndarray]], pattern: tuple[int, int] = (9, 6), square: float = 1.0,
+    progress: Callable[[str], None] | None = None,
 ) -> ChessboardResult:
     """Intrinsics and distortion (k1, k2, p1, p2, k3) from named grey or colour images.
 
     The image size is the most common one; photos a pixel or two off (some sets have them)
-    still count, because their corners are in the same pixel grid. Raises ValueError when fewer
-    than 3 boards are found.
+    still count, because their corners are in the same pixel grid. Photos of another size
+    (another camera, a resized copy) are left out, named in `skipped`, and told to `progress`,
+    which also hears one line a photo. Raises ValueError when fewer than `MIN_BOARDS` boards are
+    found, or when the RMS reprojection error is above `MAX_RMS_PX` (a wrong pattern finds
+    "boards" in the squares that do not fit one camera).
     """
     import cv2
 
+    tell = progress or (lambda _line: None)
     cols, rows = pattern
     board = np.zeros((cols * rows, 3), np.float32)
     board[:, :2] = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2) * square
-    obj, img, found, missing, sizes = [], [], [], [], []
-    for name, image in images:
+    sizes = [(image.shape[1], image.shape[0]) for _, image in images]
+    size = max(set(sizes), key=sizes.count)
+    obj, img, found, missing, skipped = [], [], [], [], []
+    for n, ((name, image), got) in enumerate(zip(images, sizes, strict=True), start=1):
+        label = name.rsplit("/", 1)[-1]
+        if max(abs(got[0] - size[0]), abs(got[1] - size[1])) > SIZE_SLACK_PX:
+            skipped.append(name)
+            tell(f"{label}: left out, {got[0]}x{got[1]} is not the photos' size {size[0]}x{size[1]} ({n}/{len(images)})")
+            continue
         gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         corners = find_chessboard(gray, pattern)
+        tell(f"{label}: board {'found' if corners is not None else 'not found'} ({n}/{len(images)})")
         if corners is None:
             missing.append(name)
             continue
         found.append(name)
         obj.append(board)
         img.append(corners.astype(np.float32).reshape(-1, 1, 2))
-        sizes.append((gray.shape[1], gray.shape[0]))
-    if len(found) < 3:
-        raise ValueError(f"chessboard {cols}x{rows} found in only {len(found)} of {len(images)} images; need 3")
-    size = max(set(sizes), key=sizes.count)
+    if len(found) < MIN_BOARDS:
+        left_out = f" ({len(skipped)} of another size left out)" if skipped else ""
+        raise ValueError(f"chessboard {cols}x{rows} found in only {len(found)} of {len(images)} images{left_out}; "
+                         f"need {MIN_BOARDS}")
     rms, k, dist, _, _ = cv2.calibrateCamera(obj, img, size, None, None)
-    return ChessboardResult(np.asarray(k), np.asarray(dist).ravel(), float(rms), size, found, missing)
+    if not (np.isfinite(rms) and rms <= MAX_RMS_PX):
+        raise ValueError(f"chessboard {cols}x{rows}: RMS reprojection error {rms:.2f} px is above {MAX_RMS_PX:g} px "
+                         "(is --pattern the board's inner corners, COLSxROWS?)")
+    return ChessboardResult(np.asarray(k), np.asarray(dist).ravel(), float(rms), size, found, missing, skipped)
 
 
 def homography_from_pairs(
@@ -106,11 +129,14 @@ def homography_from_pairs(
     cal = CameraCalibration(calibration_id, size, np.eye(3), camera_matrix, distortion)
     und = cal.undistort_pixels(ij)
     h, mask = cv2.findHomography(xy, und, cv2.RANSAC, ransac_threshold)
-    if h is None or abs(np.linalg.det(h)) < 1e-300:
-        raise ValueError("no homography fits these point pairs (are four of them collinear?)")
+    # NaN compares False, so a NaN homography (from values near the float limit) needs its own test.
+    if h is None or not np.all(np.isfinite(h)) or abs(np.linalg.det(h)) < 1e-300:
+        raise ValueError("no finite homography fits these point pairs (are four of them collinear?)")
     inl = mask.ravel().astype(bool)
     cal.ground_from_image = orient_homography(np.linalg.inv(h), und[inl])
     cal.residuals = pair_residuals(cal, ij[inl], xy[inl])
+    if not (np.all(np.isfinite(cal.ground_from_image)) and all(np.isfinite(list(cal.residuals.values())))):
+        raise ValueError("the homography of these point pairs is not finite (are the values sane?)")
     cal.residuals.update(inliers=float(inl.sum()), pairs=float(len(ij)))
     return cal
 

@@ -29,6 +29,11 @@ from modules.lanegeom.ransac import RansacParams, ransac_fit
 from modules.lanegeom.rotation import Mount
 
 US_LANE_WIDTH = 3.7  # m
+# A lane line is a strip: on real road frames 89-100% of a side's paint lies within 15 px of the
+# fitted line; on a frame without lanes (a chessboard photo: a white wall) 14-22%.
+LINE_BAND_PX = 15.0
+MIN_LINE_SUPPORT = 0.5
+CAMERA_HEIGHT_M = (0.3, 5.0)  # a car's camera; outside it the lines were not this lane
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,7 +62,8 @@ def find_lane_lines(image_bgr: np.ndarray, region: RoadRegion | None = None, see
     """The left and right lane lines of an undistorted straight-road BGR frame.
 
     Paint = yellow (HLS saturation high, hue 15-35) or white (lightness high); one RANSAC
-    straight line per image half. Raises ValueError when a side has too little paint.
+    straight line per image half. Raises ValueError when a side has too little paint, or when
+    its paint is not a line (less than `MIN_LINE_SUPPORT` of it within `LINE_BAND_PX`).
     """
     import cv2
 
@@ -79,7 +85,12 @@ def find_lane_lines(image_bgr: np.ndarray, region: RoadRegion | None = None, see
         if sel.sum() < 20:
             raise ValueError(f"too little lane paint on the {side} side ({int(sel.sum())} pixels)")
         best = ransac_fit(ii[sel], jj[sel], params, np.random.default_rng(seed))[0]
-        lines.append((float(best.coeffs[1]), float(best.coeffs[2])))
+        m, q = float(best.coeffs[1]), float(best.coeffs[2])
+        support = float(np.mean(np.abs(ii[sel] - (m * jj[sel] + q)) <= LINE_BAND_PX))
+        if support < MIN_LINE_SUPPORT:
+            raise ValueError(f"no lane line on the {side} side: only {support:.0%} of its bright or yellow pixels "
+                             f"lie along one line (a lane line needs {MIN_LINE_SUPPORT:.0%})")
+        lines.append((m, q))
     return LaneLines(left=lines[0], right=lines[1])
 
 
@@ -109,7 +120,12 @@ def lane_geometry(lines: LaneLines, camera_matrix: np.ndarray, lane_width: float
         m = k.T @ line  # normal of the plane through the camera and the image line
         offsets.append(float(m @ n) / float(m @ e))  # lateral offset per metre of height
     per_metre = abs(offsets[1] - offsets[0])
-    return LaneGeometry(direction=d, normal=n, height=lane_width / per_metre)
+    height = lane_width / per_metre
+    lo, hi = CAMERA_HEIGHT_M
+    if not lo <= height <= hi:
+        raise ValueError(f"the lane lines give a camera {height:.2f} m above the road, outside {lo:g}-{hi:g} m: "
+                         "not a lane of this width")
+    return LaneGeometry(direction=d, normal=n, height=height)
 
 
 def calibration_from_lanes(
