@@ -50,6 +50,7 @@ def find_chessboard(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | 
 
 MIN_BOARDS = 3  # fewer views leave the distortion model unconstrained
 MAX_RMS_PX = 2.0  # a real board set gives about 1 px; a wrong --pattern gives 5-25 px
+ENOUGH_BOARDS = 10  # this many boards constrain the fit whatever share of the photos they are
 SIZE_SLACK_PX = 2  # some sets have photos a pixel or two off: same pixel grid, so they count
 
 
@@ -90,10 +91,15 @@ def calibrate_chessboards(
         found.append(name)
         obj.append(board)
         img.append(corners.astype(np.float32).reshape(-1, 1, 2))
-    if len(found) < MIN_BOARDS:
+    usable = len(images) - len(skipped)
+    # A wrong --pattern also matches a corner of the real board in a few photos, and those few
+    # can reproject well (7x5 on a 9x6 set: 3 of 20 boards at 1.2 px, k1 -0.96 against the
+    # true -0.27): with few boards, most of the photos must show one.
+    need = MIN_BOARDS if len(found) >= ENOUGH_BOARDS else max(MIN_BOARDS, (usable + 1) // 2)
+    if len(found) < need:
         left_out = f" ({len(skipped)} of another size left out)" if skipped else ""
         raise ValueError(f"chessboard {cols}x{rows} found in only {len(found)} of {len(images)} images{left_out}; "
-                         f"need {MIN_BOARDS}")
+                         f"need {need} (is --pattern the board's inner corners, COLSxROWS?)")
     rms, k, dist, _, _ = cv2.calibrateCamera(obj, img, size, None, None)
     if not (np.isfinite(rms) and rms <= MAX_RMS_PX):
         raise ValueError(f"chessboard {cols}x{rows}: RMS reprojection error {rms:.2f} px is above {MAX_RMS_PX:g} px "

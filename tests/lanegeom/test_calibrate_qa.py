@@ -161,3 +161,17 @@ def test_lane_lines_giving_an_implausible_camera_height_are_refused() -> None:
     assert 1.0 < lane_geometry(lines, cal.camera_matrix, 3.7).height < 1.5
     with pytest.raises(ValueError, match="above the road"):
         lane_geometry(lines, cal.camera_matrix, 0.1)  # a 10 cm "lane": the camera 3 cm up
+
+
+def test_a_few_boards_among_many_photos_are_not_enough(tmp_path: Path) -> None:
+    # A wrong --pattern matches a corner of the real board in a few photos, and those few can
+    # reproject well (7x5 on the 9x6 set: 3 of 20 at 1.2 px, k1 -0.96 against the true -0.27).
+    # Here: 3 boards among 8 photos of the same size, 5 of them road frames without a board.
+    folder = _boards(tmp_path, FOUR[:3])
+    roads = DATA / "udacity-calibration" / "test_images"
+    for k, road in enumerate(sorted(roads.glob("*.jpg"))[:5]):
+        shutil.copy(road, folder / f"road{k}.jpg")
+    out = tmp_path / "x.yaml"
+    r = _run("camera", "--chessboard", folder, "-o", out)
+    assert_refused(r, "found in only 3 of 8 images; need 4", "--pattern", code=1)
+    assert not out.exists()
