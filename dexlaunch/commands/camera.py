@@ -102,16 +102,16 @@ def _list(args: argparse.Namespace) -> int:
 def _grab(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    import cv2
-
+    from dexlaunch.commands._outputs import OutputError, check_output_image, write_image
     from hal.camera import CameraError, SpecError, open_camera, to_bgr
-
-    out = Path(args.output)
-    if not out.suffix:
-        print(f"error: -o {out}: give the image a suffix such as .png", file=sys.stderr)
-        return 2
     from hal.camera.files.timestamps import TimestampFileError
 
+    out = Path(args.output)
+    try:
+        check_output_image(out, "-o")  # before the wait, not after it
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     try:
         cam = open_camera(args.spec)
     except (SpecError, TimestampFileError) as exc:  # bad input: the spec, or its sidecar file
@@ -129,11 +129,9 @@ def _grab(args: argparse.Namespace) -> int:
     finally:
         cam.close()
     try:
-        ok = cv2.imwrite(str(out), to_bgr(frame.data, frame.encoding))
-    except cv2.error:
-        ok = False
-    if not ok:
-        print(f"error: cannot write {out} (unknown image suffix or unwritable folder)", file=sys.stderr)
+        write_image(out, to_bgr(frame.data, frame.encoding), "-o")
+    except OutputError as exc:  # checked above, so the disk or folder changed meanwhile
+        print(f"error: {exc}", file=sys.stderr)
         return 1
     print(json.dumps({"output": str(out), "width": frame.width, "height": frame.height,
                       "encoding": frame.encoding.value, "sequence": frame.sequence,

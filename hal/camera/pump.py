@@ -140,6 +140,11 @@ class CameraPump:
         if self._decimator is not None and not self._decimator.keep(frame.stamp_ns):
             self.stats.decimated += 1
             return None
+        if self.encoding in YUV422 and frame.encoding not in YUV422 and frame.width < 2:
+            # Cropping a 1-pixel-wide frame to an even width leaves nothing to convert.
+            self._bad(f"camera {self.camera_id}: a {frame.width}x{frame.height} frame (sequence "
+                      f"{frame.sequence}) is too narrow for {self.encoding.value}")
+            return None
         msg = self.message(frame)
         self.publish(msg)
         self.stats.published += 1
@@ -150,12 +155,14 @@ class CameraPump:
         total = getattr(cam, "bad_frames", 0)
         new, self._bad_seen = total - self._bad_seen, total
         if new > 0:
-            self.stats.bad += new
-            reason = getattr(cam, "last_bad", "")
-            if reason != self.stats.last_bad:
-                log.warning("camera %s: %s; skipped", self.camera_id, reason)
-            self.stats.last_bad = reason
+            self._bad(getattr(cam, "last_bad", ""), new)
         return max(0, new)
+
+    def _bad(self, reason: str, n: int = 1) -> None:
+        self.stats.bad += n
+        if reason != self.stats.last_bad:
+            log.warning("camera %s: %s; skipped", self.camera_id, reason)
+        self.stats.last_bad = reason
 
     def _even_width(self, frame: Frame) -> None:
         """Cut an odd-width frame to an even width when the bus encoding is YUV 4:2:2, which
@@ -209,6 +216,8 @@ class CameraPump:
                         except FrameNotDue:
                             continue  # a slow recording: same place, read again
                 except EndOfStream as exc:
+                    if self.camera is not None:
+                        self._count_bad(self.camera)  # frames skipped on the way to the end
                     self.stats.finished = True
                     self.stats.last_error = str(exc)
                     return

@@ -13,6 +13,7 @@ with `take()`, which checks names, types and ranges and names the bad part in it
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -65,13 +66,31 @@ class Param:
         return value
 
 
+# int() and float() also read "1_5" as 15, spaces ("15+" in a query is "15 "), signs and
+# non-ASCII digits ("١٥"); a spec or sidecar number is plain ASCII digits only.
+_INT = re.compile(r"[0-9]+")
+_FLOAT = re.compile(r"([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?")
+
+
+def ascii_int(raw: str) -> int:
+    if not _INT.fullmatch(raw):
+        raise ValueError(raw)
+    return int(raw)
+
+
+def ascii_float(raw: str) -> float:
+    if not _FLOAT.fullmatch(raw):
+        raise ValueError(raw)
+    return float(raw)
+
+
 def positive_int(default: int | None = None) -> Param:
-    return Param(int, default, lambda v: v > 0, "a positive integer")
+    return Param(ascii_int, default, lambda v: v > 0, "a positive integer")
 
 
 def positive_float(default: float | None = None) -> Param:
-    # float() reads "inf", "nan" and "1e400" (inf) too; none of them is a usable value.
-    return Param(float, default, lambda v: math.isfinite(v) and v > 0.0,
+    # "1e400" reads as inf; it is no usable value, and nor would "inf" or "nan" be.
+    return Param(ascii_float, default, lambda v: math.isfinite(v) and v > 0.0,
                  "a positive number (not inf or nan)")
 
 

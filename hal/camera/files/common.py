@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 
-from hal.camera.spec import Param, choice, flag
+from hal.camera.spec import Param, ascii_float, choice, flag
 
 #: A playback rate: its period must be a whole number of ns (at least 1) that fits in int64.
 FPS_MIN, FPS_MAX = 1e-9, 1e9
 
 
 def playback_fps(default: float | None = None) -> Param:
-    return Param(float, default, lambda v: math.isfinite(v) and FPS_MIN <= v <= FPS_MAX,
+    return Param(ascii_float, default, lambda v: math.isfinite(v) and FPS_MIN <= v <= FPS_MAX,
                  f"a positive number from {FPS_MIN:g} to {FPS_MAX:g}")
 
 

@@ -13,11 +13,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from hal.camera.errors import BadFrame, CameraDisconnected, CameraError, CameraNotFound
+from hal.camera.errors import BadFrame, CameraDisconnected, CameraNotFound
 from hal.camera.files.common import PARAMS
 from hal.camera.files.playback import PlaybackCamera
 from hal.camera.files.timeline import Timeline
-from hal.camera.files.timestamps import read_timestamps, sidecar_for_images
+from hal.camera.files.timestamps import TimestampFileError, read_timestamps, sidecar_for_images
 from hal.camera.registry import register_backend
 from hal.camera.spec import CameraSpec
 
@@ -25,12 +25,14 @@ _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".pgm", ".ppm", ".tif", ".ti
 
 
 def list_images(pattern: str) -> tuple[Path, list[Path]]:
-    """The folder and the sorted image files a pattern names."""
+    """The folder and the sorted image files a pattern names; a folder means DIR/*. Only image
+    suffixes count, so `DIR/*` leaves out the sidecar DIR/timestamps.csv as a plain folder does."""
     path = Path(pattern).expanduser()
     if path.is_dir():
-        return path, sorted(p for p in path.iterdir() if p.suffix.lower() in _IMAGE_SUFFIXES)
-    files = sorted(Path(p) for p in glob.glob(str(path)))
-    return path.parent, [p for p in files if p.is_file()]
+        folder, files = path, list(path.iterdir())
+    else:
+        folder, files = path.parent, [Path(p) for p in glob.glob(str(path))]
+    return folder, sorted(p for p in files if p.suffix.lower() in _IMAGE_SUFFIXES and p.is_file())
 
 
 def truncated_jpeg(path: Path, data: bytes) -> bool:
@@ -52,7 +54,7 @@ class ImageFolderCamera(PlaybackCamera):
         sidecar = sidecar_for_images(self.folder)
         rows = read_timestamps(sidecar)
         if rows is not None and len(rows) != len(self.files):
-            raise CameraError(
+            raise TimestampFileError(  # the sidecar does not fit its folder: bad input
                 f"camera {spec.text}: {sidecar} has {len(rows)} rows for {len(self.files)} images"
             )
         if opts["fps"] is None and rows is None:

@@ -19,6 +19,7 @@ from hal.camera.errors import (
     TruncatedRecording,
 )
 from hal.camera.files.timeline import Timeline
+from hal.camera.files.timestamps import INT64_MAX
 from hal.camera.frame import Frame
 from hal.camera.pacing import Pacer
 from hal.camera.spec import CameraSpec
@@ -113,7 +114,12 @@ class PlaybackCamera(ABC):
             stamp = recorded
         else:
             stamp = due_ns + (time.time_ns() - time.monotonic_ns())
-        frame = Frame(img, PixelEncoding.BGR8, stamp, self.timeline.sequence(self.k))
+        sequence = self.timeline.sequence(self.k)
+        if max(sequence, stamp) > INT64_MAX:
+            # Each loop raises the numbers; the bus carries int64, so the recording ends here.
+            raise EndOfStream(f"camera {self.spec.text}: recording ends at frame {self.k}: looping "
+                              f"on would take its sequence or stamp beyond int64")
+        frame = Frame(img, PixelEncoding.BGR8, stamp, sequence)
         self._pending = None
         self.k += 1
         return frame

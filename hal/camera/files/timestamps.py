@@ -15,6 +15,7 @@ Where it lives: `drive.avi` -> `drive.avi.timestamps.csv`; an image folder `DIR/
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,6 +43,14 @@ def sidecar_for_images(directory: Path) -> Path:
     return directory / "timestamps.csv"
 
 
+def _cell(raw: str) -> int:
+    """Plain ASCII digits, with a minus sign only so a negative value gets its own error;
+    int() would also take "1_000", "+1" and non-ASCII digits."""
+    if not re.fullmatch(r"-?[0-9]+", raw):
+        raise ValueError(raw)
+    return int(raw)
+
+
 def parse_timestamps(text: str, name: str = "<timestamps>") -> list[StampRow]:
     """Rows of a sidecar; TimestampFileError names `name`, the line and the bad value."""
     rows: list[StampRow] = []
@@ -59,7 +68,7 @@ def parse_timestamps(text: str, name: str = "<timestamps>") -> list[StampRow]:
         if len(cells) != 2:
             raise TimestampFileError(f"{name}:{lineno}: {line!r} has {len(cells)} fields, expected 2")
         try:
-            seq, stamp = int(cells[0]), int(cells[1])
+            seq, stamp = _cell(cells[0]), _cell(cells[1])
         except ValueError:
             raise TimestampFileError(f"{name}:{lineno}: {line!r} is not two integers") from None
         if seq < 0 or stamp < 0:

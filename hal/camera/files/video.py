@@ -12,11 +12,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from hal.camera.errors import CameraDisconnected, CameraError, CameraNotFound, TruncatedRecording
+from hal.camera.errors import CameraDisconnected, CameraNotFound, TruncatedRecording
 from hal.camera.files.common import FPS_MAX, FPS_MIN, PARAMS
 from hal.camera.files.playback import PlaybackCamera
 from hal.camera.files.timeline import Timeline
-from hal.camera.files.timestamps import read_timestamps, sidecar_for_video
+from hal.camera.files.timestamps import TimestampFileError, read_timestamps, sidecar_for_video
 from hal.camera.registry import register_backend
 from hal.camera.spec import CameraSpec
 
@@ -46,7 +46,7 @@ class VideoFileCamera(PlaybackCamera):
         rows = read_timestamps(sidecar_for_video(self.path))
         if rows is not None and len(rows) != n:
             self.cap.release()
-            raise CameraError(
+            raise TimestampFileError(  # the sidecar does not fit its video: bad input
                 f"camera {spec.text}: {sidecar_for_video(self.path)} has {len(rows)} rows "
                 f"but {self.path} has {n} frames"
             )

@@ -23,13 +23,13 @@ from hal.camera.iidc import modes as m
 from hal.camera.iidc.unpack import encoding_of, unpack
 from hal.camera.pacing import StampSequencer
 from hal.camera.registry import register_backend
-from hal.camera.spec import CameraSpec, Param, positive_float, positive_int
+from hal.camera.spec import CameraSpec, Param, ascii_int, positive_float, positive_int
 
 PARAMS = {
     "mode": Param(m.parse_mode, m.VIDEO_MODES[67], None, "a mode such as 640x480_YUV422"),
     "fps": positive_float(15.0),
     "buffers": positive_int(4),
-    "unit": Param(int, 0, lambda v: v >= 0, "a unit number >= 0"),
+    "unit": Param(ascii_int, 0, lambda v: v >= 0, "a unit number >= 0"),
 }
 EXPOSURE_EVERY = 15  # frames between shutter reads: each is a bus transaction
 
