@@ -40,7 +40,8 @@ def error_findings(exc: ValidationError, prefix: tuple[Any, ...] = ()) -> list[F
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = "unknown setting"
-        out.append(Finding((*prefix, *err["loc"]), msg, err.get("input"),
+        loc = err["loc"][:-1] if err["loc"][-1:] == ("[key]",) else err["loc"]  # a dict's key
+        out.append(Finding((*prefix, *loc), msg, err.get("input"),
                            err["type"] != "missing"))
     return out
 
@@ -69,30 +70,46 @@ def entry_findings(name: str, entry: str, params: dict[str, Any], preflight: boo
             for key, problem in cls.preflight(model)]
 
 
-def topic_findings(timeouts: list[str], remap: list[str]) -> list[Finding]:
-    """Topics in `timeouts` and `remap` that are not in topics/registry.py."""
+def _not_concrete(key: str) -> bool:
+    """True if `key` is no single Zenoh key: a wildcard (`*`, `**`), `?`, `#`, `$` or an empty
+    chunk (what `up` would fail on, or publish on as a wildcard)."""
+    return any(c in key for c in "*?#$") or "" in key.split("/")
+
+
+def topic_findings(name: str, timeouts: list[str], remap: dict[str, str]) -> list[Finding]:
+    """Topics in `timeouts` and `remap` that are not in topics/registry.py, and remap targets
+    that are not concrete keys or carry another message model than their source."""
     from topics import registry
 
-    out = []
-    for what, keys in (("timeouts", timeouts), ("remap", remap)):
-        for key in keys:
-            try:
-                registry.lookup(key)
-            except registry.UnknownTopic:
-                out.append(Finding((what, key), "unknown topic (not in topics/registry.py)",
-                                   key, True))
+    def spec(key: str) -> registry.TopicSpec | None:
+        try:
+            return registry.lookup(key)
+        except registry.UnknownTopic:
+            return None
+
+    out = [Finding((what, key), "unknown topic (not in topics/registry.py)", key, True)
+           for what, keys in (("timeouts", timeouts), ("remap", remap)) for key in keys
+           if spec(key) is None]
+    for src, dst in remap.items():
+        head = f"module {name!r}: remap {src!r} -> {dst!r}: target"
+        if _not_concrete(dst):
+            out.append(Finding(("remap", src), f"{head} is not a concrete key (no '*', '**', "
+                               "'?', '#', '$' or empty chunk)", dst, True))
+        elif (a := spec(src)) and (b := spec(dst)) and a.model is not b.model:
+            out.append(Finding(("remap", src), f"{head} carries {b.model.__name__}, not "
+                               f"{a.model.__name__}", dst, True))
     return out
 
 
 def module_request(name: str, entry: str, params: dict[str, Any], timeouts: list[str],
-                   remap: list[str]) -> dict[str, Any]:
+                   remap: dict[str, str]) -> dict[str, Any]:
     """What `check_request` needs of one module, as JSON (it crosses to the zygote). A caller
     that is about to start the module here sets "preflight": True in it."""
     return {"name": name, "entry": entry, "params": params, "timeouts": timeouts, "remap": remap}
 
 
 def check_request(req: dict[str, Any], entries: bool = True) -> list[Finding]:
-    found = topic_findings(req["timeouts"], req["remap"])
+    found = topic_findings(req["name"], req["timeouts"], req["remap"])
     if entries:
         found += entry_findings(req["name"], req["entry"], req["params"], bool(req.get("preflight")))
     return found

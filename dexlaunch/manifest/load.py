@@ -123,7 +123,7 @@ class Draft:
 
     def requests(self) -> list[dict[str, Any]]:
         """The checks left, one per module: entry point, parameters and topic names."""
-        return [module_request(m.name, m.entry, m.params, list(m.timeouts), list(m.remap))
+        return [module_request(m.name, m.entry, m.params, list(m.timeouts), dict(m.remap))
                 for m, _path in self.placed]
 
     def add_findings(self, found: list[list[Finding]]) -> None:

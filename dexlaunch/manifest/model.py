@@ -8,14 +8,33 @@ Parsing (this file, `load.py`) is separate from acting (`dexlaunch.supervisor`),
 from __future__ import annotations
 
 import re
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator
 
 NAME = r"^[A-Za-z][A-Za-z0-9_\-]*$"  # one Zenoh key chunk: no '/', '*', '?', '$', '#'
 ENTRY = r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$"
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.\-]+):(\d+)$")
 RECORDER_ENTRY = "logs.recorder:Recorder"
+
+
+_ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _env_name(name: str) -> str:
+    if not _ENV_NAME.fullmatch(name):
+        raise ValueError("not a valid environment variable name ([A-Za-z_][A-Za-z0-9_]*)")
+    return name
+
+
+def _env_value(value: str) -> str:
+    if "\0" in value:
+        raise ValueError("an environment variable's value cannot hold a NUL character")
+    return value
+
+
+# A module's environment: what os.execve and the zygote's fork accept, checked here, not there.
+Env = dict[Annotated[str, AfterValidator(_env_name)], Annotated[str, AfterValidator(_env_value)]]
 
 
 class Strict(BaseModel):
@@ -78,7 +97,7 @@ class ModuleSpec(Strict):
     watchdog_s: float | None = Field(
         default=3.0, description="kill and restart when the heartbeat stops this long; null = off")
     startup_s: float = Field(default=20.0, gt=0, description="time allowed to the first heartbeat")
-    env: dict[str, str] = Field(default_factory=dict)
+    env: Env = Field(default_factory=dict)
     nice: int = Field(
         default=0, ge=0, le=19,
         description="lower CPU priority (Unix nice 0-19), e.g. for modules that may lag on a "
@@ -130,7 +149,7 @@ class Defaults(Strict):
     restart: Restart = Field(default_factory=Restart)
     watchdog_s: float | None = 3.0
     startup_s: float = 20.0
-    env: dict[str, str] = Field(default_factory=dict)
+    env: Env = Field(default_factory=dict)
 
 
 class Manifest(Strict):
