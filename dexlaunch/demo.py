@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from topics.messages import (
     LineFit,
@@ -20,7 +20,7 @@ from topics.messages import (
     TrackerConfidence,
     TrackerOutput,
 )
-from topics.runtime import Module
+from topics.runtime import FiniteParams, Module
 
 EARTH_M_PER_DEG = 111_320.0
 
@@ -61,7 +61,7 @@ def centerline(fits: list[LineFit]) -> tuple[LineFit | None, TrackerConfidence]:
 
 
 # ---- nodes ------------------------------------------------------------------------------------
-class VehicleParams(BaseModel):
+class VehicleParams(FiniteParams):
     model_config = {"extra": "forbid"}
     rate_hz: float = Field(default=50.0, gt=0)
     speed: float = Field(default=5.0, ge=0, description="m/s")
@@ -88,7 +88,7 @@ class DemoVehicle(Module):
                                    heading=hdg, speed=p.speed, yaw_rate=yaw))
 
 
-class DetectorParams(BaseModel):
+class DetectorParams(FiniteParams):
     model_config = {"extra": "forbid"}
     rate_hz: float = Field(default=10.0, gt=0)
     lane_width: float = Field(default=3.6, gt=0)
@@ -115,7 +115,7 @@ class DemoDetector(Module):
                                 camera="demo", fits=fits))
 
 
-class TrackerParams(BaseModel):
+class TrackerParams(FiniteParams):
     model_config = {"extra": "forbid"}
     rate_hz: float = Field(default=10.0, gt=0)
 

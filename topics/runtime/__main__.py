@@ -11,12 +11,13 @@ import asyncio
 import json
 import logging
 import math
+import re
 import sys
 from collections.abc import Callable
 
 from pydantic import ValidationError
 
-from topics.bus import Bus, BusConfig
+from topics.bus import ENV_BUS, Bus, BusConfig
 from topics.runtime.entry import EntryError, load_entry
 from topics.runtime.module import Module
 
@@ -30,6 +31,9 @@ def _pairs(items: list[str], what: str) -> dict[str, str]:
             raise ValueError(f"--{what} {item!r}: expected KEY=VALUE")
         out[k] = v
     return out
+
+
+_NAME = re.compile(r"[A-Za-z0-9_.-]+")
 
 
 def _timeouts(items: list[str]) -> dict[str, float]:
@@ -59,9 +63,10 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
     ap.add_argument("--restarts", type=int, default=0, help="restarts so far (for the status)")
     ap.add_argument("--nice", type=int, default=0, metavar="N",
                     help="lower this process's CPU priority by N (0-19) before it starts")
-    ap.add_argument("--log-level", default="INFO")
+    ap.add_argument("--log-level", default="INFO", type=str.upper,
+                    choices=["DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"])
     args = ap.parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(),
+    logging.basicConfig(level=args.log_level,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
     try:
         cls = load_entry(args.entry)
@@ -81,12 +86,23 @@ def main(argv: list[str] | None = None, mark: Callable[[str], None] | None = Non
         remaps = _pairs(args.remap, "remap")
     except ValueError as exc:
         ap.error(str(exc))  # exit 2, with the usage
+    if args.name is not None and not _NAME.fullmatch(args.name):
+        # It becomes a key chunk (dex/status/<name>): Zenoh refused '/', '?', '#' with a traceback.
+        ap.error(f"--name {args.name!r}: use letters, digits, '_', '-' and '.'")
     if args.nice:
         import os
 
         os.nice(args.nice)  # before the bus: Zenoh's threads inherit it
     mark("entry loaded")
-    bus = Bus(BusConfig.from_env())
+    try:
+        config = BusConfig.from_env()
+        bus = Bus(config)
+    except (ValueError, TypeError) as exc:  # $DEX_BUS not JSON, unknown keys, a bad mode
+        print(f"error: ${ENV_BUS}: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - zenoh.ZError: a port in use, no route
+        print(f"error: cannot open the bus: {str(exc).split(' at /')[0]}", file=sys.stderr)
+        return 1
     mark("session open")
     module = cls(args.name or cls.__name__, params, bus, computer=args.computer,
                  remaps=remaps, timeouts=timeouts, restarts=args.restarts)
