@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -32,8 +33,18 @@ COLUMNS = ("COMPUTER", "MODULE", "STATE", "PID", "UPTIME", "RST", "OUTPUT Hz (ex
            "STALE INPUTS", "DROP", "BAD", "CPU%", "MESSAGE")
 
 
+def printable(text: object) -> str:
+    """Text from the wire, safe for a terminal: control and other unprintable characters
+    escaped as repr() writes them (\\n, \\x1b, \\u200b)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
+def _finite(x: float | None) -> bool:
+    return x is not None and math.isfinite(x)
+
+
 def _uptime(s: float | None) -> str:
-    if s is None:
+    if s is None or not math.isfinite(s):
         return "-"
     s = int(s)
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
@@ -42,16 +53,21 @@ def _uptime(s: float | None) -> str:
 def _rates(rates: dict[str, tuple[float, float]]) -> str:
     parts = []
     for key, (hz, exp) in sorted(rates.items()):
-        short = key.removeprefix("dex/")
+        short = printable(key.removeprefix("dex/"))
+        if not _finite(hz):
+            parts.append(f"{short} -" + (f"/{exp:g}" if exp else ""))
+            continue
         parts.append(f"{short} {hz:.1f}" + (f"/{exp:g}" if exp else "") + ("!" if exp and hz < 0.8 * exp else ""))
     return ", ".join(parts) or "-"
 
 
 def cells(r: Row) -> list[str]:
-    return [r.computer, r.module, r.state, str(r.pid or "-"), _uptime(r.uptime_s), str(r.restarts),
-            _rates(r.rates), ", ".join(s.removeprefix("dex/") for s in r.stale_inputs) or "-",
+    """The row's cells; text from the wire escaped, non-finite numbers as '-'."""
+    stale = ", ".join(printable(s.removeprefix("dex/")) for s in r.stale_inputs)
+    return [printable(r.computer), printable(r.module), printable(r.state), str(r.pid or "-"),
+            _uptime(r.uptime_s), str(r.restarts), _rates(r.rates), stale or "-",
             str(r.dropped), str(r.malformed),
-            "-" if r.cpu_percent is None else f"{r.cpu_percent:.1f}", r.message]
+            f"{r.cpu_percent:.1f}" if _finite(r.cpu_percent) else "-", printable(r.message)]
 
 
 def render(rows: list[Row], width: int = 200) -> list[str]:

@@ -70,13 +70,37 @@ def _matches(pattern: str, key: str) -> bool:
 
 
 class UnknownTopic(KeyError):
+    """No entry for a key; `args` are (key,) or (key, reason) when the key itself is malformed."""
+
     def __str__(self) -> str:
+        if len(self.args) > 1:
+            return f"bad topic key {self.args[0]!r}: {self.args[1]}"
         known = ", ".join(t.key for t in TOPICS)
         return f"unknown topic {self.args[0]!r}; known topics: {known}"
 
 
+FORBIDDEN = "?#$"  # Zenoh refuses '?' and '#' in keys; '$' starts its sub-chunk wildcards
+
+
+def key_problem(key: str) -> str:
+    """Why Zenoh would refuse `key` as one of our topics, or ''."""
+    bad = sorted({c for c in key if c in FORBIDDEN})
+    if bad:
+        return "it holds " + " and ".join(repr(c) for c in bad) + ", which topic keys may not"
+    if "" in key.split("/"):
+        return "it has an empty chunk (a leading, trailing or doubled '/')"
+    return ""
+
+
 def lookup(key: str) -> TopicSpec:
-    """The registry entry of a concrete key (or of a pattern that is itself an entry)."""
+    """The registry entry of a concrete key (or of a pattern that is itself an entry).
+
+    A key Zenoh would refuse (holding '?', '#' or '$', or an empty chunk) is an UnknownTopic
+    with that reason, so a command says so before it opens a session.
+    """
+    problem = key_problem(key)
+    if problem:
+        raise UnknownTopic(key, problem)
     for spec in TOPICS:
         if spec.key == key or _matches(spec.key, key):
             return spec

@@ -45,10 +45,10 @@ def summarise(value):
 
 def run(args: argparse.Namespace) -> int:
     import asyncio
-    import json
     import sys
 
     from dexlaunch.commands._connect import endpoint_problem, open_bus
+    from dexlaunch.jsonsafe import dumps
     from topics import registry
 
     bad = endpoint_problem(args)
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
             key, msg = got
             body = summarise(msg.model_dump(mode="python"))
             if args.json:
-                print(json.dumps({"topic": key, **body}, default=str), flush=True)
+                print(dumps({"topic": key, **body}), flush=True)
             else:
                 print(f"--- {key}", flush=True)
                 for k, v in body.items():

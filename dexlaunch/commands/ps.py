@@ -46,7 +46,6 @@ def endpoints(args: argparse.Namespace) -> list[str] | str:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     import sys
 
     eps = endpoints(args)
@@ -56,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from dexlaunch.client import NoLauncher
     from dexlaunch.session_view import collect
-    from dexlaunch.status_table import render
+    from dexlaunch.status_table import printable, render
 
     try:
         view = collect(eps, args.wait)
@@ -64,9 +63,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.json:
-        print(json.dumps({"launchers": view.launchers,
-                          "modules": [r.to_json() for r in view.rows]}))
+        from dexlaunch.jsonsafe import dumps
+
+        print(dumps({"launchers": view.launchers, "modules": [r.to_json() for r in view.rows]}))
     else:
-        print(f"launchers: {', '.join(view.launchers) or 'none seen'}")
+        print(f"launchers: {', '.join(map(printable, view.launchers)) or 'none seen'}")
         print("\n".join(render(view.rows)))
     return 0
