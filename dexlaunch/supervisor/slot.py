@@ -82,6 +82,12 @@ class Slot:
             if tracing():  # the module's CPU (all its threads) until its token was seen
                 mark(f"launcher: token {self.spec.name} cpu={cpu_ms(self.pid):.1f}")
             self.emit(self, f"running (pid {self.pid})")
+        elif self.state == "running" and self.last_beat is not None:
+            # The token came back: the module's link expired (it stood still for a lease:
+            # SIGSTOP, swapping) and it has just connected again. Its heartbeats of that time
+            # are lost and the first ones after the reconnect reach nobody yet, so its
+            # watchdog window starts again now (a 2 s pause was killed by a 3 s watchdog).
+            self.last_beat = max(self.last_beat, time.monotonic())
 
     def check_watchdog(self, now: float) -> None:
         if self.proc is None or self.proc.returncode is not None or self._watchdog_fired:

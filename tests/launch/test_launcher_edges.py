@@ -229,3 +229,29 @@ def test_topics_with_no_session_fails() -> None:
     ep = f"tcp/127.0.0.1:{free_port()}"
     r = dexlaunch("topics", "--connect", ep, "--duration", "1")
     assert_refused(r, f"no messages in 1 s on {ep}", code=1)
+
+
+def test_a_module_that_stood_still_less_than_its_watchdog_is_not_killed(tmp_path: Path) -> None:
+    # Its router link expires after a 1 s pause; the reconnect delays its next heartbeat by
+    # more than 1 s, and a 3 s watchdog killed a module paused 2-2.5 s. Longer than the
+    # watchdog is still a hang.
+    man = manifest(tmp_path, [], defaults={"watchdog_s": 3.0})
+    la = LauncherProc(man, log_dir=tmp_path / "logs")
+    pid = 0
+    try:
+        assert la.wait_line(r"vehicle: running", 30)
+        pid = la.started()["vehicle"][0]
+        time.sleep(1.2)
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(2.3)
+        os.kill(pid, signal.SIGCONT)
+        time.sleep(3.5)
+        assert "watchdog" not in la.text(), la.text()
+        os.kill(pid, signal.SIGSTOP)  # now longer than the watchdog
+        assert la.wait_line(r"vehicle: watchdog: no heartbeat", 10), la.text()
+        assert wait_until(lambda: len(la.started()["vehicle"]) == 2, 10), la.text()  # restarted
+    finally:
+        if pid:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGCONT)
+        la.close()
