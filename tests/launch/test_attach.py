@@ -20,11 +20,17 @@ from topics.bus import Bus, BusConfig
 from topics.runtime import alive_key
 
 
-def test_attach_takes_over_the_slot_and_hands_it_back(tmp_path: Path) -> None:
+def ticker_manifest(tmp_path: Path, session: str, **params: object) -> tuple[Path, str]:
+    """A session of one Ticker module `tick` on computer `pc`, and its router endpoint."""
     ep = f"tcp/127.0.0.1:{free_port()}"
-    man = write_manifest(tmp_path / "att.yaml", "att", [{"name": "pc", "listen": [ep]}], [
+    man = write_manifest(tmp_path / f"{session}.yaml", session, [{"name": "pc", "listen": [ep]}], [
         {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
-         "params": {"rate_hz": 20, "offset": 1.0}}])
+         **({"params": params} if params else {})}])
+    return man, ep
+
+
+def test_attach_takes_over_the_slot_and_hands_it_back(tmp_path: Path) -> None:
+    man, ep = ticker_manifest(tmp_path, "att", rate_hz=20, offset=1.0)
     la = LauncherProc(man, log_dir=tmp_path / "logs")
     bus = Bus(BusConfig(connect=[ep]))
     events: list[str] = []
@@ -75,9 +81,7 @@ def test_attach_takes_over_the_slot_and_hands_it_back(tmp_path: Path) -> None:
 
 
 def test_user_errors_of_attach_and_ps_are_plain(tmp_path: Path) -> None:
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    man = write_manifest(tmp_path / "none.yaml", "none", [{"name": "pc", "listen": [ep]}], [
-        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc"}])
+    man, _ep = ticker_manifest(tmp_path, "none")
 
     def start(*args: str) -> subprocess.Popen[str]:
         return subprocess.Popen([PY, "-m", "dexlaunch", *args], cwd=REPO, text=True,
@@ -100,10 +104,7 @@ def test_user_errors_of_attach_and_ps_are_plain(tmp_path: Path) -> None:
 
 
 def test_attach_of_a_module_killed_by_a_signal_exits_128_plus_the_signal(tmp_path: Path) -> None:
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    man = write_manifest(tmp_path / "att.yaml", "att9", [{"name": "pc", "listen": [ep]}], [
-        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
-         "params": {"rate_hz": 20, "offset": 1.0}}])
+    man, _ep = ticker_manifest(tmp_path, "att9", rate_hz=20, offset=1.0)
     la = LauncherProc(man, log_dir=tmp_path / "logs")
     att = None
     try:
@@ -127,10 +128,7 @@ def test_attach_of_a_module_killed_by_a_signal_exits_128_plus_the_signal(tmp_pat
 def test_two_attaches_at_the_same_moment_take_the_slot_once(tmp_path: Path) -> None:
     # Both used to pass the "attached already" check when they made it at the same moment
     # (two terminals, a script), and both started their copy of the module.
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    man = write_manifest(tmp_path / "att.yaml", "att2", [{"name": "pc", "listen": [ep]}], [
-        {"name": "tick", "entry": "tests.bus.sample_modules:Ticker", "computer": "pc",
-         "params": {"rate_hz": 20}}])
+    man, ep = ticker_manifest(tmp_path, "att2", rate_hz=20)
     spec = next(m for m in load_manifest(man).all_modules() if m.name == "tick")
     la = LauncherProc(man, log_dir=tmp_path / "logs")
     buses: list[Bus] = []
