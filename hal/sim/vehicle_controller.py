@@ -50,7 +50,6 @@ from hal.vehicle.checks import (
     SendAddrField,
     addr_arg,
     bind_failed,
-    number_arg,
     numbers_arg,
 )
 from hal.vehicle.convert import wrap_heading
@@ -58,6 +57,7 @@ from hal.vehicle.link import Addr, Link, Received, parse_addr
 from hal.vehicle.protocol import MsgType, WireBreadcrumbs, WireState, encode_state
 from hal.vehicle.signals import stop_event
 from modules.roadnet.ltp import LocalTangentPlane
+from topics.argtypes import number
 from topics.messages import TruePose
 from topics.runtime import FiniteParams, Module
 
@@ -354,9 +354,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--origin", required=True, type=numbers_arg(_LAT, _LON), help="LAT,LON of the local plane")
     ap.add_argument("--start", required=True, type=numbers_arg(_LAT, _LON, _HEADING),
                     help="LAT,LON,HEADING_DEG start pose, within 100 km of --origin")
-    ap.add_argument("--start-speed", type=number_arg(0.0, MAX_START_SPEED), default=0.0,
+    ap.add_argument("--start-speed", type=number(0.0, MAX_START_SPEED), default=0.0,
                     help=f"m/s at the start, 0..{MAX_START_SPEED:g}")
-    ap.add_argument("--timeout", type=number_arg(0.001, 3600.0), default=0.5,
+    ap.add_argument("--timeout", type=number(0.001, 3600.0), default=0.5,
                     help="s without breadcrumbs before braking (0.5)")
     ap.add_argument("--gps", default="{}", help='GPS error JSON, e.g. {"noise": 0.3, "bias_walk": 0.05}')
     ap.add_argument("--seed", type=int, default=0, help="seed of the GPS error model, >= 0")

@@ -52,11 +52,6 @@ def addr_arg(send: bool = False) -> Callable[[str], str]:
     return parse
 
 
-def number_arg(lo: float | None = None, hi: float | None = None) -> Callable[[str], float]:
-    """argparse `type`: a finite number in [lo, hi] (topics/argtypes.py, as for dexlaunch)."""
-    return number(lo, hi)
-
-
 def numbers_arg(*bounds: tuple[str, float, float]) -> Callable[[str], tuple[float, ...]]:
     """argparse `type` for comma-separated numbers, one (name, lo, hi) each: `LAT,LON`."""
     names = ",".join(name for name, _lo, _hi in bounds)
