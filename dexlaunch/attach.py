@@ -25,7 +25,7 @@ from dexlaunch.supervisor.launcher import attach_key
 from topics.bus import Bus, BusConfig
 from topics.messages import LaunchCommand, LaunchControl
 from topics.runtime import alive_key
-from topics.yamlcheck import yaml_problem
+from topics.yamlcheck import construct, yaml_problem
 
 
 class AttachError(RuntimeError):
@@ -45,8 +45,9 @@ def parse_overrides(items: list[str]) -> dict[str, object]:
         if not sep or not k:
             raise AttachError(f"--param {item!r}: expected KEY=VALUE")
         try:
-            bad = yaml_problem(yaml.compose(v, Loader=yaml.SafeLoader)) if v else None
-            out[k] = yaml.safe_load(v) if v else ""
+            node = yaml.compose(v, Loader=yaml.SafeLoader) if v else None
+            out[k] = construct(node) if v else ""
+            bad = yaml_problem(node)
         except yaml.YAMLError as exc:
             raise AttachError(f"--param {item!r}: value is not YAML: {exc}") from None
         if bad:  # a duplicate key, an alias that recurses or expands too far

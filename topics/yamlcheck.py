@@ -16,6 +16,7 @@ stack, and visit every node once.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import yaml
 
@@ -122,6 +123,12 @@ def over_expanded(root: yaml.Node | None, max_values: int = MAX_VALUES) -> YamlP
                                f"more than {max_values} values (aliases expanding too far)",
                                "expansion")
     return None
+
+
+def construct(node: yaml.Node | None) -> Any:
+    """The value of a composed document, as `yaml.safe_load` gives it, without parsing the text
+    a second time (readers compose first, for these checks and for line numbers)."""
+    return None if node is None else yaml.SafeLoader("").construct_document(node)
 
 
 def yaml_problem(root: yaml.Node | None, max_values: int = MAX_VALUES) -> YamlProblem | None:

@@ -79,14 +79,14 @@ def parse_fields(text: str) -> Any:
     aliases that recurse or expand too far (yaml.MarkedYAMLError, with the line)."""
     import yaml
 
-    from topics.yamlcheck import yaml_problem
+    from topics.yamlcheck import construct, yaml_problem
 
     root = yaml.compose(text, Loader=yaml.SafeLoader)
     if bad := yaml_problem(root):
         raise yaml.MarkedYAMLError(
             problem=bad.message,
             problem_mark=yaml.Mark("MESSAGE", 0, bad.line - 1, bad.column - 1, None, None))
-    return yaml.safe_load(text)  # a small text: parsing it twice costs nothing to speak of
+    return construct(root)
 
 
 def run(args: argparse.Namespace) -> int:

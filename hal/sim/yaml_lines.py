@@ -7,7 +7,7 @@ from typing import Any
 
 import yaml
 
-from topics.yamlcheck import yaml_problem
+from topics.yamlcheck import construct, yaml_problem
 
 
 class ScenarioError(ValueError):
@@ -26,7 +26,7 @@ def load_yaml_with_lines(path: Path) -> tuple[Any, dict[tuple[str, ...], int]]:
         raise ScenarioError(path, 0, f"cannot read: {exc.strerror}") from None
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        data = construct(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else 0
